@@ -622,6 +622,7 @@ class ControlLoop:
             return NodeStatus(
                 stamp=time.time(), state=state, estop=self.estop is not None,
                 estop_source=self.estop[0] if self.estop else "", estop_reason=self.estop[1] if self.estop else "",
+                estop_since=self.estop[2] if self.estop else None,
                 faults=list(self.faults.values()), groups=groups, loop=self.loop_stats(), vacuum=None)
 
     def _read_diagnostics(self) -> None:

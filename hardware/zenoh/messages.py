@@ -209,6 +209,7 @@ class NodeStatus(Message):
     estop: bool
     estop_source: str = ""
     estop_reason: str = ""
+    estop_since: float | None = None   # when the node took the e-stop, on its clock
     faults: list[Fault] = []
     groups: dict[str, str] = {}    # group -> idle, hold, stream, trajectory, stopping, torque_off
     loop: LoopStats | None = None
