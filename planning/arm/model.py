@@ -213,6 +213,7 @@ class RobotModel:
         # configuration right at a limit bulges past it between its samples.
         self.lower = model.lowerPositionLimit[self.perm] + self.limit_margin
         self.upper = model.upperPositionLimit[self.perm] - self.limit_margin
+        self.hard_limits = (model.lowerPositionLimit[self.perm].copy(), model.upperPositionLimit[self.perm].copy())
         self.velocity_limits = model.velocityLimit[self.perm].copy()
         self._owner_link = [model.frames[g.parentFrame].name for g in geom.geometryObjects]
         self._self_pairs = self._compute_self_pairs()

@@ -112,18 +112,29 @@ def _sample(pieces, dt: float, names) -> Trajectory:
 
 def time_path(waypoints, limits: JointLimits, *, joint_names=None, sample_dt: float = 0.01,
               check_dt: float = 0.002, grid: int = 100,
-              is_clear: Callable[[np.ndarray], bool] | None = None, refinements: int = 3) -> TimedPath:
+              is_clear: Callable[[np.ndarray], bool] | None = None, refinements: int = 3,
+              bounds: tuple[np.ndarray, np.ndarray] | None = None) -> TimedPath:
     """A verified, time-optimal trajectory through ``waypoints`` (k, dof), from rest to rest.
 
     ``is_clear(Q)`` receives positions along the trajectory (M, dof), 10 ms
     apart, and says whether the motion through them (straight joint-space
-    segments between consecutive rows) is collision-free.
+    segments between consecutive rows) is collision-free. ``bounds``
+    (lower, upper) are position limits the trajectory must keep between its
+    waypoints too: a spline through a sharp turn bulges past the turn, and
+    is refined like a colliding one until it does not.
     """
     w = np.atleast_2d(np.asarray(waypoints, float))
     if w.shape[1] != limits.dof:
         raise PlanningError(f"waypoints have {w.shape[1]} joints but limits have {limits.dof}")
     names = list(joint_names) if joint_names is not None else [f"joint_{i}" for i in range(limits.dof)]
     w = _dedupe(w)
+    if bounds is not None:
+        out = np.argwhere((w < bounds[0]) | (w > bounds[1]))
+        if len(out):
+            k, j = out[0]
+            return TimedPath(reason=Reason.LIMITS_VIOLATED,
+                             message=f"waypoint {k}: {names[j]} at {w[k, j]:+.4f} is outside its limits "
+                                     f"[{bounds[0][j]:+.3f}, {bounds[1][j]:+.3f}]")
     if len(w) == 1:
         z = np.zeros((1, limits.dof))
         return TimedPath(reason=Reason.OK, message="already there",
@@ -145,7 +156,8 @@ def time_path(waypoints, limits: JointLimits, *, joint_names=None, sample_dt: fl
         # Collisions along 10 ms chords: a checker certifies the straight joint-space segment
         # between points, and the trajectory strays from those chords by ~0.1 mm.
         stride = max(1, int(round(0.01 / check_dt)))
-        clear = is_clear is None or is_clear(np.vstack([fine.q[::stride], fine.q[-1:]]))
+        inside = bounds is None or bool(np.all((fine.q >= bounds[0]) & (fine.q <= bounds[1])))
+        clear = inside and (is_clear is None or is_clear(np.vstack([fine.q[::stride], fine.q[-1:]])))
         verify[0] += time.perf_counter() - t0
         return pieces, fine, stretch, clear
 

@@ -229,10 +229,12 @@ class Motion:
         """TOPP-RA timing; ``checked``: the waypoints are a dense line already checked with its own
         allowed contacts (a grasp approach touching the object), so the timing must not re-check them
         against the full world (it would refuse the contacts the line is allowed)."""
+        bounds = self.model.hard_limits            # what the hardware node enforces, between waypoints too
         if checked:
-            timed = time_path(np.asarray(waypoints, float), self.limits, joint_names=self.model.joint_names)
+            timed = time_path(np.asarray(waypoints, float), self.limits, joint_names=self.model.joint_names,
+                              bounds=bounds)
         else:
-            timed = self.planner.time(np.asarray(waypoints, float), self.limits)
+            timed = self.planner.time(np.asarray(waypoints, float), self.limits, bounds=bounds)
         if not timed:
             raise MotionError(f"could not time the motion within the servo limits: {timed.message}")
         t = timed.trajectory

@@ -78,6 +78,7 @@ class Settings:
     yaw_tolerance: float = math.radians(15.0)    # and within this of its yaw (modulo its symmetry)
     debris_tolerance: float = 5e-4               # m^2 of debris a tidy table may keep
     association: float = 0.05                    # m: views of one object, seen from several places
+    height_tolerance: float = 0.015              # m: an object this much taller or shorter is another one
 
 
 class PerceptionError(Exception):
@@ -258,6 +259,10 @@ class Perception:
                 features = extractor.of_object(frame.color, detail)
                 detail.meta["recognition"] = recognizer.recognize(features)
                 choice[i], verdicts[i] = object_scores(recognizer, features)
+            heights = {r.name: r.meta.get("height") for r in self.db.objects()}
+            for i, obj in enumerate(objects):
+                other = ~height_fits(obj.size[2], [heights.get(n) for n in names], self.settings.height_tolerance)
+                choice[i, other], verdicts[i, other] = -np.inf, 0.0
             threshold = self.settings.matching.unknown_threshold
             labels, confidences = assign(choice, verdicts, threshold)
             for i, obj in enumerate(objects):       # partly out of view: whatever it looks like, look again
@@ -479,7 +484,7 @@ class Perception:
             for i, cluster in enumerate(clusters):
                 features = [extractor.of_object(tables[k][0].detail.color, obj) for k, obj in cluster.members]
                 self.db.add_object(chosen[i], features, category=f"table:{name}", replace=replace,
-                                   meta={"table": name, "views": len(features)})
+                                   meta={"table": name, "views": len(features), "height": cluster.height})
                 learned.append(LearnedObject(chosen[i], cluster.position, cluster.yaw, cluster.yaw_period,
                                              len(features)))
             samples = []
@@ -510,7 +515,7 @@ class Perception:
         """
         with self._lock:
             extractor = self.db.extractor()
-            features, skipped = [], 0
+            features, heights, skipped = [], [], 0
             for obs in observations:
                 frame = self.frame(obs)
                 if table:
@@ -529,10 +534,12 @@ class Perception:
                 else:
                     obj = max(found, key=lambda o: len(o.points))
                 features.append(extractor.of_object(frame.color, obj))
+                heights.append(float(obj.size[2]))
             if not features:
                 raise PerceptionError(f"object {name!r}: none of the {len(observations)} observations showed an "
                                       f"object on a table; put it on the table in view and observe again")
-            self.db.add_object(name, features, replace=replace, meta={"views": len(features), "skipped": skipped})
+            self.db.add_object(name, features, replace=replace, meta={"views": len(features), "skipped": skipped,
+                                                                       "height": float(np.median(heights))})
             return len(features)
 
     # -- pictures ---------------------------------------------------------------------
@@ -592,6 +599,14 @@ def object_scores(recognizer: Recognizer, features) -> tuple[np.ndarray, np.ndar
         equal = {c: 1.0 / len(m.cues) for c in m.cues}
         return choose, np.exp(np.maximum.reduceat(recognizer.log_likelihoods(d, equal), starts))
     return choose, np.exp(choose)
+
+
+def height_fits(height: float, learned: Sequence[float | None], tolerance: float) -> np.ndarray:
+    """Which learned objects a seen one of ``height`` can be: the objects stand upright (the mess only
+    turns them about the vertical) and the TOF measures a top within millimetres, so an object of
+    another height is another object, whatever its colour says (objects learned without a height: any).
+    """
+    return np.array([h is None or abs(height - h) <= tolerance for h in learned], dtype=bool)
 
 
 def assign(choice: np.ndarray, verdicts: np.ndarray, threshold: float) -> tuple[list[int | None], list[float]]:
@@ -754,6 +769,10 @@ class _Cluster:
     @property
     def length(self) -> float:
         return float(np.median([o.size[0] for _, o in self.members]))
+
+    @property
+    def height(self) -> float:
+        return float(np.median([o.size[2] for _, o in self.members]))
 
     @property
     def yaw_period(self) -> float:

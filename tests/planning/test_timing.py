@@ -65,6 +65,26 @@ def test_collision_check_pulls_the_spline_onto_the_polyline(arm_limits):
     assert res.trajectory.duration >= free.trajectory.duration
 
 
+def test_position_bounds_hold_between_the_waypoints_at_a_turn(arm_limits):
+    """A path that reverses at a joint's limit: the plain spline bulges past the limit; with the
+    bounds given it must not (the hardware node refuses a trajectory that leaves them)."""
+    w = np.zeros((5, 6))
+    w[:, 0] = [0.0, 0.9, 1.2, 1.19, 0.2]          # joint 0 turns round at 1.2, its upper limit
+    w[:, 1] = [0.0, 0.05, 0.1, 0.6, 1.2]
+    bounds = (np.full(6, -1.2), np.full(6, 1.2))
+    free = time_path(w, arm_limits)
+    assert _dense(free.trajectory)[0][:, 0].max() > 1.2 + 0.02
+    res = time_path(w, arm_limits, bounds=bounds)
+    assert res.ok, res.message
+    q = _dense(res.trajectory)[0]
+    assert q[:, 0].max() <= 1.2 + 1e-9 and q.min() >= -1.2 - 1e-9
+    assert violations(res.trajectory, arm_limits) == []
+    outside = w.copy()
+    outside[2, 0] = 1.25
+    res = time_path(outside, arm_limits, joint_names=[f"j{i}" for i in range(6)], bounds=bounds)
+    assert res.reason == Reason.LIMITS_VIOLATED and "waypoint 2: j0 at +1.2500 is outside its limits" in res.message
+
+
 def test_violations_are_described():
     lim = JointLimits([1.0, 1.0], [2.0, 2.0])
     t = np.linspace(0, 1, 11)

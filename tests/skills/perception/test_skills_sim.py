@@ -240,3 +240,51 @@ def test_learn_object_from_views_of_it_turned_by_hand(tmp_path):
         assert outcome.result == "failure" and "already in" in failures(entries)[0]
     finally:
         services.close()
+
+
+def test_an_object_of_another_height_is_not_the_learned_one_it_looks_like(tmp_path):
+    """A tall red cup is the learned short red cup in colour, texture and roughly in shape; only its
+    height tells them apart, and recognize_objects must not take it for the cup it would restore."""
+    from hardware.sim.scene import Scene
+
+    services = lockstep({"scene": "table", "knowledge": str(tmp_path / "site.db")})
+    try:
+        scene = Scene.load("table")
+        scene.place("red_cup_short", (-0.2, 0.1), 0.0, name="cup")
+        scene.place("cola_can", (-0.2, -0.15), 0.0, name="can")
+        services.sim.load(scene)
+        outcome, _, entries = run(services, LEARN)
+        assert outcome.result == "success", failures(entries)
+        heights = {r.name: r.meta["height"] for r in services.knowledge.db.objects()}
+        assert sorted(round(h, 2) for h in heights.values()) == [0.08, 0.12]   # cup 8 cm, can 12 cm
+
+        scene = Scene.load("table")
+        scene.place("red_cup_tall", (-0.2, 0.1), 0.0, name="tall")
+        scene.place("cola_can", (-0.2, -0.15), 0.0, name="can")
+        services.sim.load(scene)
+        perceive = """
+  sequence:
+    - observe: {heads: [[0.0, 0.45]]}
+    - detect_table: {learned: table}
+    - detect_objects
+    - selector:
+        - recognize_objects: {table: table}
+        - succeed
+"""
+
+        def tall_cup_and_the_rest() -> tuple[str | None, list[str | None]]:
+            outcome, bb, entries = run(services, perceive)
+            assert outcome.result == "success", failures(entries)
+            # the table frame's axes are the learned top's: find the tall cup by its height and width
+            tall = [o for o in bb["objects"] if abs(o.size[2] - 0.12) < 0.01 and o.size[1] > 0.07]
+            assert len(tall) == 1 and len(bb["objects"]) == 2
+            return tall[0].label, [o.label for o in bb["objects"] if o is not tall[0]]
+
+        cup = min(heights, key=heights.get)
+        can = max(heights, key=heights.get)
+        services.perception.settings.height_tolerance = 1.0          # heights ignored: fooled
+        assert tall_cup_and_the_rest()[0] == cup
+        services.perception.settings.height_tolerance = 0.015
+        assert tall_cup_and_the_rest() == (None, [can])
+    finally:
+        services.close()
