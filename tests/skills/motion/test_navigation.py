@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from hardware.sim.base import BASE_HALF
+from hardware.sim.poses import inverse, se2
 from motion_stage import (base_at_rest, bins_in_table_frame, bumps, failures, halt_took, memorise_table, pose_gap, run,
                           stand_at, true_map_T_world, true_pose, world)
 from skills.navigate_to import NavigateTo
@@ -85,7 +86,10 @@ def test_teach_bins_stores_the_bins_where_they_stand(robot):
     teach_bins: {{burnable: [{bx + 0.06}, {by - 0.05}], unburnable: {list(given['unburnable'])}}}
 """)
     assert outcome.result == "success", failures(entries)
-    truth = true_map_T_world(robot)
+    # the bins are measured from the base, so they land in the map as the robot believes it stands
+    # (an earlier test leaves that belief up to 3 cm off): compare them there, not in the true map
+    est = robot.localisation.pose()
+    truth = se2(est.x, est.y, est.yaw) @ inverse(se2(*true_pose(robot))) @ true_map_T_world(robot)
     for b in robot.sim.truth()["bins"]:
         stored = robot.knowledge.get(f"bins/{b['accepts']}")[0]["position"]
         where = (truth @ [*b["position"], 0.0, 1.0])[:2]
