@@ -8,7 +8,8 @@ skill succeeds. Otherwise: grasp it (driving to the side facing it when
 needed), carry it (driving to the side facing its place when needed), put
 it down there, back off and stow the arm. When it cannot be put at its
 place (the place is taken, out of reach from every side) it is put back
-where it was taken from, and the skill fails saying why.
+where it was taken from, or failing that on the nearest free spot of the
+table (never kept in the gripper), and the skill fails saying why.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import math
 
 from executive import Status
 from skills._worker import WorkerSkill
-from skills.services.manipulation import CLOSE_FORCE, fetch, put, retreat
+from skills.services.manipulation import CLOSE_FORCE, fetch, free_spots, put, retreat
 from skills.services.motion import MotionError
 from skills.types import SceneObject, TableEstimate
 
@@ -77,14 +78,32 @@ class RestoreObject(WorkerSkill):
                 put(m, nav, gripper, held, target, self.table, self.objects, token, **common)
             except MotionError as error:
                 self.event(f"cannot put {name} at its place ({error}); putting it back")
-                seen = held.object
-                put(m, nav, gripper, held, (*seen.position, seen.yaw), self.table, self.objects, token, **common)
+                where = self._set_down(m, nav, gripper, held, token, common)
                 retreat(m, token)
-                raise MotionError(f"{name} could not be put at its place and was put back where it was: {error}",
+                raise MotionError(f"{name} could not be put at its place and was put {where}: {error}",
                                   final=error.final)
             retreat(m, token)
         self.event(f"{name} restored", at=[round(float(v), 3) for v in target])
         return "restored"
+
+    def _set_down(self, m, nav, gripper, held, token, common) -> str:
+        """Put a held object back where it was taken from, else on the nearest free spot of the table."""
+        seen = held.object
+        try:
+            put(m, nav, gripper, held, (*seen.position, seen.yaw), self.table, self.objects, token, **common)
+            return "back where it was"
+        except MotionError as back:
+            tried = [f"back where it was: {back}"]
+        for spot in free_spots(self.table, self.objects, seen, seen.position):
+            self.event(f"cannot put {seen.label or seen.id} back ({tried[-1]}); setting it down at "
+                       f"({spot[0]:+.2f}, {spot[1]:+.2f}) instead")
+            try:
+                put(m, nav, gripper, held, spot, self.table, self.objects, token, **common)
+                return f"down at ({spot[0]:+.2f}, {spot[1]:+.2f}), a free spot"
+            except MotionError as error:
+                tried.append(f"at ({spot[0]:+.2f}, {spot[1]:+.2f}): {error}")
+        raise MotionError(f"still holding {seen.label or seen.id}: it could be put down nowhere on the table "
+                          f"({'; '.join(tried)}); take it from the gripper", final=True)
 
     def done(self, result) -> Status:
         return Status.SUCCESS

@@ -537,3 +537,28 @@ def put(motion: Motion, navigation, gripper, held: Held, target, table: TableEst
     plan = Reach(m, navigation, table, objects, token, progress=progress, event=event).plan(
         target[:2], f"put {_label(held.object)} down", lambda: plan_place(m, held, target, token))
     place(m, gripper, held, plan, token)
+
+
+def free_spots(table: TableEstimate, objects, held: SceneObject, near, *, count: int = 3,
+               edge: float = 0.1, gap: float = 0.03, step: float = 0.05) -> list[tuple[float, float, float]]:
+    """Up to ``count`` table poses (x, y, yaw) where ``held`` fits with ``gap`` round it, nearest ``near``.
+
+    For setting down an object that can go neither to its place nor back
+    where it came from: anywhere free on the table beats a robot that ends
+    its work holding something. Footprints are taken as circles (the
+    object's half diagonal), ``edge`` metres inside the table's edges.
+    """
+    def radius(o: SceneObject) -> float:
+        return float(np.hypot(o.size[0], o.size[1])) / 2
+
+    r = radius(held)
+    hx, hy = table.size[0] / 2 - edge - r, table.size[1] / 2 - edge - r
+    if hx < 0 or hy < 0:
+        return []
+    xs, ys = np.meshgrid(np.arange(-hx, hx + 1e-9, step), np.arange(-hy, hy + 1e-9, step))
+    spots = np.column_stack([xs.ravel(), ys.ravel()])
+    for o in objects:
+        if o.id != held.id:
+            spots = spots[np.hypot(*(spots - o.position).T) >= r + radius(o) + gap]
+    order = np.argsort(np.hypot(*(spots - np.asarray(near, float)).T))
+    return [(float(x), float(y), float(held.yaw)) for x, y in spots[order[:count]]]

@@ -124,6 +124,42 @@ def test_restore_object_leaves_an_object_in_its_place(robot):
     assert np.allclose(robot.arm.state().position, arm)
 
 
+def test_restore_object_whose_place_cannot_be_reached_puts_it_back_and_says_why(robot):
+    """A memorised place 0.5 m beyond the table's edge: the cube goes back where it was taken from,
+    the skill fails for good naming the place, and the robot holds nothing."""
+    robot.sim.move("blue_block", at=(-0.30, -0.20), yaw=0.2, table="table")
+    bb = work_on(robot, "blue_block", SEED)
+    bb["object"] = dataclasses.replace(bb["object"], target=(0.0, 0.9, 0.0), in_place=False)
+    outcome, _, entries = run(robot, "  restore_object\n", blackboard=bb)
+    assert outcome.result == "failure"
+    reason = failures(entries)[-1]
+    assert "could not be put at its place and was put back where it was" in reason, reason
+    gap, _ = pose_error(robot, "blue_block", (-0.30, -0.20, 0.2))
+    assert gap < 0.03 and robot.sim.truth()["held"] is None and stowed(robot)
+
+
+def test_free_spots_keep_clear_of_objects_and_edges_nearest_first():
+    from skills.services.manipulation import free_spots
+    from skills.types import SceneObject, TableEstimate
+
+    table = TableEstimate("table", np.eye(4), (1.2, 0.8), 0.72, 0.0)
+    cube = SceneObject("obj1", (0.0, 0.0), 0.3, (0.06, 0.06, 0.06), "box")
+    others = [SceneObject(f"obj{k}", xy, 0.0, (0.08, 0.08, 0.1), "cylinder")
+              for k, xy in enumerate([(0.1, 0.0), (-0.1, 0.0), (0.0, 0.1), (0.0, -0.1)], start=2)]
+    spots = free_spots(table, [cube, *others], cube, (0.0, 0.0), count=5)
+    assert len(spots) == 5 and all(s[2] == 0.3 for s in spots)
+    r = math.hypot(0.06, 0.06) / 2
+    for x, y, _ in spots:
+        assert abs(x) <= 0.6 - 0.1 - r and abs(y) <= 0.4 - 0.1 - r
+        assert all(math.hypot(x - o.position[0], y - o.position[1]) >= r + math.hypot(0.08, 0.08) / 2 + 0.03
+                   for o in others)
+    near = [math.hypot(x, y) for x, y, _ in spots]
+    assert near == sorted(near) and near[0] < 0.25     # just past the ring of neighbours, not anywhere
+    crowded = [SceneObject(f"o{i}_{j}", (x, y), 0.0, (0.1, 0.1, 0.1), "box")
+               for i, x in enumerate(np.arange(-0.6, 0.61, 0.1)) for j, y in enumerate(np.arange(-0.4, 0.41, 0.1))]
+    assert free_spots(table, crowded, cube, (0.0, 0.0)) == []
+
+
 @pytest.mark.slow
 def test_restore_object_drives_round_the_table_for_a_box_out_of_reach(robot):
     """A cube at the table's far end: fetched from another side, carried back and put within tolerance."""
