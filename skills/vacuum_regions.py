@@ -6,18 +6,26 @@ longer side, ``lane_spacing`` apart (less than the nozzle's reach, so
 they overlap), the nozzle pointing down ``working_height`` above the
 table, suction on for the pass and off after it (also when halted).
 Regions out of the arm's reach are reached by driving to the table side
-facing them. The skill succeeds when every region was passed; one that
-could not be (blocked by an object, out of reach from every side) does
-not stop the others, and the failure names them.
+facing them. When the arm cannot pass a region because objects are in
+its way (the wrist above the nozzle meets a tall neighbour from every
+side), up to ``move_aside`` of them are set down on free spots of the
+table, the region is passed, and each is put back where it stood, as a
+person clears a spot before wiping it. The skill succeeds when every
+region was passed; one that could not be (out of reach from every side,
+still blocked) does not stop the others, and the failure names them.
 """
 
 from __future__ import annotations
+
+import math
+import re
+from dataclasses import replace
 
 from pydantic import Field
 
 from executive import Status
 from skills._worker import WorkerSkill
-from skills.services.manipulation import Reach, plan_vacuum, vacuum
+from skills.services.manipulation import Reach, fetch, free_spots, plan_vacuum, put, retreat, vacuum
 from skills.services.motion import MotionError
 from skills.services.navigation import NavigationError
 from skills.types import DebrisRegion, SceneObject, TableEstimate
@@ -31,9 +39,12 @@ class VacuumRegions(WorkerSkill):
         """Metres between neighbouring lanes (the nozzle takes about 4 cm: at most 0.04)."""
         working_height: float = Field(0.01, ge=0.0, le=0.03)
         """Nozzle height above the table while passing, metres."""
+        move_aside: int = Field(2, ge=0, le=4)
+        """Objects in the arm's way set aside (and put back) to pass a region, at most; 0: never."""
 
     inputs = {"debris": list[DebrisRegion], "table": TableEstimate, "objects": list[SceneObject]}
-    services = ("arm", "vacuum", "base", "clock", "motion", "navigation", "localisation")
+    services = ("arm", "gripper", "head", "camera", "vacuum", "base", "clock", "motion", "navigation",
+                "localisation", "perception")
     halt_timeout = 5.0
 
     def start(self) -> None:
@@ -47,12 +58,16 @@ class VacuumRegions(WorkerSkill):
             m.set_scene(self.table, self.objects)
             reach = Reach(m, nav, self.table, self.objects, token, event=self.event)
             for k, region in enumerate(self.regions):
-                centre = ((region.box[0] + region.box[2]) / 2, (region.box[1] + region.box[3]) / 2)
                 try:
-                    plan = reach.plan(centre, f"vacuum debris {region.id}", lambda: plan_vacuum(
-                        m, region, token, lane_spacing=self.params.lane_spacing,
-                        working_height=self.params.working_height))
-                    length = vacuum(m, vac, plan, token)
+                    try:
+                        length = self._pass(m, vac, reach, region, token)
+                    except MotionError as error:
+                        blockers = in_the_way(error, self._current(m), self.params.move_aside)
+                        if not blockers:
+                            raise
+                        self.event(f"debris {region.id}: {', '.join(_named(o) for o in blockers)} in the way; "
+                                   f"setting {'it' if len(blockers) == 1 else 'them'} aside")
+                        length = self._cleared(m, vac, region, blockers, token)
                     self.event(f"debris {region.id} vacuumed", length=round(length, 2))
                 except (MotionError, NavigationError) as error:
                     failed.append(f"{region.id}: {error}")
@@ -65,5 +80,83 @@ class VacuumRegions(WorkerSkill):
                               + "; ".join(failed), final=hopeless)
         return [r.id for r in self.regions]
 
+    def _pass(self, m, vac, reach: Reach, region: DebrisRegion, token) -> float:
+        centre = ((region.box[0] + region.box[2]) / 2, (region.box[1] + region.box[3]) / 2)
+        plan = reach.plan(centre, f"vacuum debris {region.id}", lambda: plan_vacuum(
+            m, region, token, lane_spacing=self.params.lane_spacing, working_height=self.params.working_height))
+        return vacuum(m, vac, plan, token)
+
+    def _current(self, m) -> list[SceneObject]:
+        """The objects where this robot last put them (the list is from an earlier look)."""
+        out = []
+        for o in self.objects:
+            placed = m.placed.get(o.id)
+            if placed is None:
+                out.append(o)
+            elif placed.pose is not None:
+                out.append(replace(o, position=placed.pose[:2], yaw=placed.pose[2]))
+        return out
+
+    def _cleared(self, m, vac, region: DebrisRegion, blockers: list[SceneObject], token) -> float:
+        """Set ``blockers`` aside, pass ``region``, put them back where they stood (also when the pass fails)."""
+        nav, gripper, perception = self.service("navigation"), self.service("gripper"), self.service("perception")
+        common = dict(progress=None, event=self.event)
+        aside = []
+        try:
+            for obj in blockers:
+                objects = self._current(m)
+                spots = [p for p in free_spots(self.table, objects, obj, obj.position, count=400)
+                         if _clear_of(p, region, margin=0.15)][:3]
+                if not spots:
+                    raise MotionError(f"no free spot on the table to set {_named(obj)} aside")
+                held = fetch(m, nav, perception, gripper, obj, self.table, objects, token, **common)
+                aside.append((held.object, self._set_down(m, held, spots, objects, token, common)))
+                retreat(m, token)
+            m.set_scene(self.table, self.objects)
+            reach = Reach(m, nav, self.table, self._current(m), token, event=self.event)
+            return self._pass(m, vac, reach, region, token)
+        finally:
+            for obj, spot in reversed(aside):
+                objects = self._current(m)
+                moved = replace(obj, position=spot[:2], yaw=spot[2])
+                held = fetch(m, nav, perception, gripper, moved, self.table, objects, token, **common)
+                put(m, nav, gripper, held, (*obj.position, obj.yaw), self.table, objects, token, **common)
+                retreat(m, token)
+                self.event(f"{_named(obj)} put back after vacuuming debris {region.id}")
+
+    def _set_down(self, m, held, spots, objects, token, common) -> tuple[float, float, float]:
+        """Put ``held`` on the first of ``spots`` it can be put on; where it went."""
+        nav, gripper = self.service("navigation"), self.service("gripper")
+        tried = []
+        for spot in spots:
+            try:
+                put(m, nav, gripper, held, spot, self.table, objects, token, **common)
+                return spot
+            except MotionError as error:
+                tried.append(f"({spot[0]:+.2f}, {spot[1]:+.2f}): {error}")
+        put(m, nav, gripper, held, (*held.object.position, held.object.yaw), self.table, objects, token, **common)
+        raise MotionError(f"{_named(held.object)} could be set aside nowhere ({'; '.join(tried)}); put back")
+
     def done(self, result) -> Status:
         return Status.SUCCESS
+
+
+def in_the_way(error: MotionError, objects: list[SceneObject], most: int) -> list[SceneObject]:
+    """The objects a failed pass names as touched (``obj:<id>``), most often named first, at most ``most``."""
+    counts: dict[str, int] = {}
+    for name in re.findall(r"\bobj:([\w.-]+)", str(error)):
+        counts[name] = counts.get(name, 0) + 1
+    by_id = {o.id: o for o in objects}
+    named = sorted((i for i in counts if i in by_id), key=lambda i: -counts[i])
+    return [by_id[i] for i in named[:most]]
+
+
+def _clear_of(spot, region: DebrisRegion, margin: float) -> bool:
+    x0, y0, x1, y1 = region.box
+    dx = max(x0 - spot[0], 0.0, spot[0] - x1)
+    dy = max(y0 - spot[1], 0.0, spot[1] - y1)
+    return math.hypot(dx, dy) >= margin
+
+
+def _named(obj: SceneObject) -> str:
+    return f"{obj.label} ({obj.id})" if obj.label else obj.id

@@ -540,7 +540,7 @@ def put(motion: Motion, navigation, gripper, held: Held, target, table: TableEst
 
 
 def free_spots(table: TableEstimate, objects, held: SceneObject, near, *, count: int = 3,
-               edge: float = 0.1, gap: float = 0.03, step: float = 0.05) -> list[tuple[float, float, float]]:
+               edge: float = 0.04, gap: float = 0.02, step: float = 0.025) -> list[tuple[float, float, float]]:
     """Up to ``count`` table poses (x, y, yaw) where ``held`` fits with ``gap`` round it, nearest ``near``.
 
     For setting down an object that can go neither to its place nor back

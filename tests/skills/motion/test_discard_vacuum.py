@@ -78,13 +78,36 @@ def test_discard_drops_rubbish_into_the_bin_of_its_material(robot, name, kind):
 
 @pytest.mark.slow
 def test_vacuum_regions_names_a_region_it_cannot_pass(robot):
-    """Flour spilt between a tall bottle and a box can be passed from no side: the failure names it, the
-    flour is still there, suction is off and the arm stowed."""
+    """Flour spilt between a tall bottle and a box can be passed from no side (and nothing may be moved):
+    the failure names it, the flour is still there, suction is off and the arm stowed."""
     regions = [r for r in debris_regions(robot) if r.id == "flour"]
-    outcome, _, entries = run(robot, "  vacuum_regions\n",
+    outcome, _, entries = run(robot, "  vacuum_regions: {move_aside: 0}\n",
                               blackboard={"table": table_estimate(robot), "objects": scene_objects(robot),
                                           "debris": regions})
     assert outcome.result == "failure"
     assert "1 of 1 debris regions could not be vacuumed: flour: " in failures(entries)[0]
     assert debris_left(robot, "flour") > 0.95
     assert not robot.vacuum.suction() and stowed(robot)
+
+
+@pytest.mark.slow
+def test_vacuum_regions_sets_what_is_in_the_way_aside_and_puts_it_back(robot):
+    """The same flour: the objects in the wrist's way are set down elsewhere, the flour is passed, and they
+    go back within 2 cm and 10 degrees of where they stood; the robot holds nothing at the end."""
+    regions = [r for r in debris_regions(robot) if r.id == "flour"]
+    objects = scene_objects(robot)
+    before = {o.name: o.table_pose for o in world(robot).ground_truth().objects if o.table}
+    outcome, _, entries = run(robot, "  vacuum_regions\n",
+                              blackboard={"table": table_estimate(robot), "objects": objects, "debris": regions})
+    assert outcome.result == "success", failures(entries)
+    assert debris_left(robot, "flour") < 0.05
+    aside = [e["message"] for e in entries if e["kind"] == "event" and "setting" in e["message"]]
+    assert len(aside) == 1 and "in the way" in aside[0], aside
+    after = {o.name: o.table_pose for o in world(robot).ground_truth().objects if o.table}
+    moved = [e["message"] for e in entries if e["kind"] == "event" and "put back after vacuuming" in e["message"]]
+    assert moved
+    for name, (x, y, yaw) in before.items():
+        ax, ay, ayaw = after[name]
+        turn = abs((ayaw - yaw + math.pi) % (2 * math.pi) - math.pi)
+        assert math.hypot(ax - x, ay - y) < 0.02 and math.degrees(turn) < 10.0, (name, before[name], after[name])
+    assert robot.sim.truth()["held"] is None and not robot.vacuum.suction() and stowed(robot)

@@ -150,11 +150,11 @@ def test_free_spots_keep_clear_of_objects_and_edges_nearest_first():
     assert len(spots) == 5 and all(s[2] == 0.3 for s in spots)
     r = math.hypot(0.06, 0.06) / 2
     for x, y, _ in spots:
-        assert abs(x) <= 0.6 - 0.1 - r and abs(y) <= 0.4 - 0.1 - r
-        assert all(math.hypot(x - o.position[0], y - o.position[1]) >= r + math.hypot(0.08, 0.08) / 2 + 0.03
+        assert abs(x) <= 0.6 - 0.04 - r and abs(y) <= 0.4 - 0.04 - r
+        assert all(math.hypot(x - o.position[0], y - o.position[1]) >= r + math.hypot(0.08, 0.08) / 2 + 0.02
                    for o in others)
     near = [math.hypot(x, y) for x, y, _ in spots]
-    assert near == sorted(near) and near[0] < 0.25     # just past the ring of neighbours, not anywhere
+    assert near == sorted(near) and near[0] < 0.2      # just past the ring of neighbours, not anywhere
     crowded = [SceneObject(f"o{i}_{j}", (x, y), 0.0, (0.1, 0.1, 0.1), "box")
                for i, x in enumerate(np.arange(-0.6, 0.61, 0.1)) for j, y in enumerate(np.arange(-0.4, 0.41, 0.1))]
     assert free_spots(table, crowded, cube, (0.0, 0.0)) == []
