@@ -79,6 +79,8 @@ class Settings:
     debris_tolerance: float = 5e-4               # m^2 of debris a tidy table may keep
     association: float = 0.05                    # m: views of one object, seen from several places
     height_tolerance: float = 0.015              # m: an object this much taller or shorter is another one
+    recall_confidence: float = 0.3               # known sightings at least this sure are remembered...
+    recall_window: float = 120.0                 # ...for this long (s), for views that see the object badly
 
 
 class PerceptionError(Exception):
@@ -100,6 +102,7 @@ class Perception:
         self._recognizer: Recognizer | None = None
         self._recognizer_key: tuple | None = None
         self._material_map = None
+        self._sightings: list[Sighting] = []
 
     # -- the sensor head --------------------------------------------------------------
 
@@ -274,7 +277,37 @@ class Perception:
                                         float(verdicts[i].max(initial=0.0)),
                                         confidence=c, target=None, in_place=None)
                     for i, (obj, j, c) in enumerate(zip(objects, labels, confidences))]
+            seen = self._recall(seen, observation.stamp, table)
             return self.place(seen, self.db.layout(table))
+
+    def _recall(self, seen: list[SceneObject], stamp: float, table: str) -> list[SceneObject]:
+        """Unknown objects standing where a recent view surely saw a known one take its label.
+
+        A view from another angle may see a known object badly (a sliver
+        beside a nearer object, its plain side): if a view at most
+        ``recall_window`` s ago saw a known object here (within
+        ``association``) with at least ``recall_confidence``, and this view
+        gives that label to nothing else, this is that object, as sure as
+        it was then (``meta["recalled"]`` holds that view's stamp). Throwing
+        it away could not be undone.
+        """
+        s = self.settings
+        self._sightings = [g for g in self._sightings if 0.0 <= stamp - g.stamp <= s.recall_window]
+        given = {o.label for o in seen if o.label}
+        out = []
+        for o in seen:
+            if o.label is None and not o.detail.meta.get("partial"):
+                near = [g for g in self._sightings if g.table == table and g.label not in given
+                        and math.dist(g.position, o.position) <= s.association]
+                if near:
+                    g = max(near, key=lambda g: g.confidence)
+                    o.detail.meta["recalled"] = g.stamp
+                    o = dataclasses.replace(o, label=g.label, confidence=g.confidence)
+                    given.add(g.label)
+            out.append(o)
+        self._sightings += [Sighting(stamp, table, o.label, tuple(o.position), o.confidence) for o in seen
+                            if o.label and o.confidence >= s.recall_confidence]
+        return out
 
     def place(self, objects: list[SceneObject], layout: Layout | None) -> list[SceneObject]:
         """Give each known object its memorised target and say whether it is in place.
@@ -554,6 +587,17 @@ class Perception:
 
 
 # ----------------------------------------------------------------------------- values
+
+@dataclass(frozen=True)
+class Sighting:
+    """A known object surely seen: where (table frame), when (the observation's stamp), how sure."""
+
+    stamp: float
+    table: str
+    label: str
+    position: tuple[float, float]
+    confidence: float
+
 
 @dataclass
 class LearnedObject:

@@ -141,3 +141,29 @@ def test_the_perception_service_runs_blas_on_one_thread(tmp_path):
         assert blas and all(lib["num_threads"] == 1 for lib in blas)
     finally:
         robot.close()
+
+
+def _seen(id_, xy, label=None, confidence=0.0):
+    from types import SimpleNamespace
+
+    from skills.types import SceneObject
+    return SceneObject(id_, xy, 0.0, (0.07, 0.07, 0.1), "cylinder", label=label, confidence=confidence,
+                       detail=SimpleNamespace(meta={"partial": False}))
+
+
+def test_an_object_a_recent_view_surely_knew_keeps_its_name_when_seen_badly():
+    from skills.services.perception import Perception, Settings
+
+    p = Perception.__new__(Perception)            # _recall needs only settings and its memory
+    p.settings, p._sightings = Settings(), []
+    first = p._recall([_seen("obj1", (0.10, 0.20), "mug", 0.8), _seen("obj2", (-0.3, 0.0), "cup", 0.1)], 10.0, "t")
+    assert [o.label for o in first] == ["mug", "cup"]
+    # the next view sees the mug as a sliver: rubbish; 3 cm from where the mug was, it is the mug
+    again = p._recall([_seen("obj1", (0.12, 0.22)), _seen("obj2", (-0.3, 0.0))], 20.0, "t")
+    assert again[0].label == "mug" and again[0].confidence == 0.8 and again[0].detail.meta["recalled"] == 10.0
+    assert again[1].label is None                  # the cup was not surely seen (0.1 < 0.3): nothing recalled
+    # not when this view names another object the mug, nor on another table, nor far away, nor long after
+    assert p._recall([_seen("a", (0.1, 0.2)), _seen("b", (0.4, 0.0), "mug", 0.5)], 30.0, "t")[0].label is None
+    assert p._recall([_seen("a", (0.1, 0.2))], 30.0, "other")[0].label is None
+    assert p._recall([_seen("a", (0.2, 0.2))], 30.0, "t")[0].label is None
+    assert p._recall([_seen("a", (0.1, 0.2))], 10.0 + p.settings.recall_window + 1.0, "t")[0].label is None
