@@ -6,6 +6,7 @@ import dataclasses
 
 from executive import Skill, Status
 from perception.material import BURNABLE
+from skills.services.manipulation import LOOK_WITHIN
 from skills.services.perception import PerceptionError
 from skills.types import Observation, SceneObject
 
@@ -44,7 +45,9 @@ class RecognizeMaterial(Skill):
         def work(token):
             here = obj
             if obj.detail is None or obj.detail.meta.get("stamp") != observation.stamp:
-                seen = perception.locate(observation, obj, self.params.table)
+                # as far as a grasp's second look searches: an irregular object's footprint centre
+                # moves by centimetres between a distant and a close view
+                seen = perception.locate(observation, obj, self.params.table, within=LOOK_WITHIN)
                 if seen is None:
                     return obj, None
                 here = dataclasses.replace(obj, position=seen.position, yaw=seen.yaw, size=seen.size,

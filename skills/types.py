@@ -92,6 +92,11 @@ class SceneObject:
     def known(self) -> bool:
         return self.label is not None
 
+    @property
+    def partial(self) -> bool:
+        """Seen only in part (cut by the image's border): its place, size and label are not to be trusted."""
+        return bool(self.detail is not None and getattr(self.detail, "meta", {}).get("partial"))
+
 
 @dataclass
 class DebrisRegion:

@@ -3,8 +3,10 @@ name: recognise
 doc: >
   Recognise the detected objects (known, or rubbish). When a verdict is too
   unsure, look again from closer: drive to the table, look at its centre,
-  observe, detect and recognise again. If that is unsure too, go on with the
-  best verdicts (the round's verification catches a wrong one).
+  observe, detect and recognise again; that look replaces the first only when
+  it is sure. If it is unsure too, go on with the first look's verdicts: the
+  closer view may not show every object the first one did (one at a near
+  corner is out of it), and the round's verification catches a wrong one.
 
 params:
   table: {type: str, default: table}
@@ -17,6 +19,9 @@ blackboard:
   table_seen: TableEstimate
   objects: "list[SceneObject]"
   robot_pose: Pose2D
+  closer_observation: {type: Observation, doc: the look from closer}
+  closer_table: TableEstimate
+  closer_objects: "list[SceneObject]"
 
 root:
   selector:
@@ -26,8 +31,16 @@ root:
         children:
           - navigate_to: {goal: table, table: "${table}"}
           - look_at: {table: "${table}"}
-          - observe
-          - detect_table: {learned: "${table}", max_offset: "${max_offset}", table: $table_seen}
-          - detect_objects: {table: $table_seen}
-          - recognize_objects: {table: "${table}", min_confidence: "${min_confidence}"}
+          - observe: {observation: $closer_observation}
+          - detect_table:
+              {learned: "${table}", max_offset: "${max_offset}", observation: $closer_observation, table: $closer_table}
+          - detect_objects: {observation: $closer_observation, table: $closer_table, objects: $closer_objects}
+          - recognize_objects:
+              table: "${table}"
+              min_confidence: "${min_confidence}"
+              observation: $closer_observation
+              objects: $closer_objects
+          - set: {key: observation, value: $closer_observation}
+          - set: {key: table_seen, value: $closer_table}
+          - set: {key: objects, value: $closer_objects}
     - log: {message: "going on with unsure verdicts: $objects", level: warning}

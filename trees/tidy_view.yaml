@@ -5,7 +5,9 @@ doc: >
   looked at from, turn the head to the view, observe, find the table, detect
   and recognise the objects, throw the rubbish away, put the known objects
   back, vacuum the debris. The objects are handled in two passes so that the
-  rubbish is gone before a known object needs the place it stands on; the
+  rubbish is gone before a known object needs the place it stands on, and an
+  object this view shows only in part (cut by the image border: its place,
+  size and label are not to be trusted) is left to a view that shows it; the
   debris is then looked for from the viewpoint again.
 
 params:
@@ -54,6 +56,7 @@ root:
         child:
           selector:
             - check: {condition: "object.label is not None", name: is_known}   # known: the next pass
+            - check: {condition: "object.partial", name: seen_in_part}   # cut by the image border: another view
             - subtree:
                 tree: discard_rubbish
                 params:
@@ -71,6 +74,7 @@ root:
         child:
           selector:
             - check: {condition: "object.label is None", name: is_rubbish}    # thrown away already
+            - check: {condition: "object.partial", name: seen_in_part}
             - subtree:
                 tree: restore_known
                 params: {attempts: "${grasp_attempts}"}

@@ -280,6 +280,11 @@ class Perception:
             seen = self._recall(seen, observation.stamp, table)
             return self.place(seen, self.db.layout(table))
 
+    def forget(self) -> None:
+        """Forget where known objects were seen (the scene or the learned names changed)."""
+        with self._lock:
+            self._sightings.clear()
+
     def _recall(self, seen: list[SceneObject], stamp: float, table: str) -> list[SceneObject]:
         """Unknown objects standing where a recent view surely saw a known one take its label.
 
@@ -467,6 +472,7 @@ class Perception:
         with self._lock:
             if not observations:
                 raise PerceptionError("learn_table needs at least one observation of the tidy table")
+            self._sightings.clear()             # the names may change
             first = None
             for obs in observations:
                 first = detect_table(self.frame(obs).cloud, self.settings.method, Constraint())

@@ -14,9 +14,10 @@ from pathlib import Path
 from py_trees.common import Status
 
 from skills.types import DebrisRegion
-from tree_mocks import (DETECT_DEBRIS, DISCARD, DOCKED, LOCALISE, LOOK_CLOSER_DRIVE, RECOGNIZE_MATERIAL,
-                        RECOGNIZE_OBJECTS, RELOCALISE, RELOCALISED, RESTORE, SEARCH_WIDER, SIDE, SIDE_DRIVE, SIDE_STOW,
-                        TABLE, VACUUM, VERIFY, VIEWPOINT, Scene, known, load, rubbish, unsure)
+from tree_mocks import (DETECT_DEBRIS, DETECT_OBJECTS, DISCARD, DOCKED, LOCALISE, LOOK_CLOSER_DRIVE,
+                        RECOGNIZE_MATERIAL, RECOGNIZE_OBJECTS, RELOCALISE, RELOCALISED, RESTORE, SEARCH_WIDER, SIDE,
+                        SIDE_DRIVE, SIDE_STOW, TABLE, VACUUM, VERIFY, VIEWPOINT, Scene, computed, detected, known,
+                        load, rubbish, unsure)
 
 CLEAN_TABLE = Path(__file__).resolve().parents[2] / "trees" / "clean_table.yaml"
 HEADS = [[0.0, 0.4], [0.35, 0.5], [-0.35, 0.5]]
@@ -221,6 +222,41 @@ def test_verdicts_still_unsure_from_closer_are_acted_on(run_tree):
     assert warning.startswith("going on with unsure verdicts: ") and "red_cup" in warning
     assert ids(run, RESTORE) == ["obj1"]
     assert run.mock(MATERIAL).starts == 0
+
+
+def test_verdicts_unsure_from_closer_too_are_the_first_looks_with_every_object_it_saw(run_tree):
+    """The closer view misses the cup (at a near corner, out of it) and is unsure: the robot goes on with
+    the first look's objects and observation, so the cup is still put back."""
+    scene = Scene([[cup(), plate()]], HEADS[:1])
+
+    def unsure_verdicts(skill):
+        return {"objects": [replace(scene.get(o.id), confidence=0.05) for o in skill.read("objects")]}
+
+    def closer_sees_the_plate_only(call):
+        closer = call.inputs["observation"].base == DOCKED
+        return "success", {"objects": [detected(o) for o in scene.views[0] if o.id == "obj2" or not closer]}
+
+    run = clean(run_tree, scene, mocks={RECOGNIZE_OBJECTS: None, DETECT_OBJECTS: computed(closer_sees_the_plate_only)},
+                skills={"recognize_objects": unsure("recognize_objects", unsure_verdicts)})
+    assert run.mock(LOOK_CLOSER_DRIVE).starts == 1
+    (warning,) = logs(run, "warning")
+    assert "red_cup" in warning and "blue_plate" in warning
+    assert ids(run, RESTORE) == ["obj1"]
+
+
+def test_objects_seen_only_in_part_are_left_to_another_view(run_tree):
+    """The first view cuts the cup and a wrapper at its border; the second shows them whole: each is
+    handled once, from the view that shows it whole."""
+    from types import SimpleNamespace
+
+    cut = SimpleNamespace(meta={"partial": True})
+    first = [replace(cup(), detail=cut), replace(rubbish("obj3", (0.4, 0.1)), detail=cut), plate()]
+    whole = [replace(cup(), id="obj4"), rubbish("obj5", (0.4, 0.1))]   # ids are the observation's own
+    scene = Scene([first, whole], HEADS[:2], materials={"obj5": "paper"})
+    run = clean(run_tree, scene, max_rounds=1)
+    assert ids(run, RESTORE) == ["obj4"] and ids(run, DISCARD) == ["obj5"]
+    assert all(i["object"].detail is None for i in run.mock(RESTORE).inputs + run.mock(DISCARD).inputs)
+    assert [i["observation"].head for i in run.mock(MATERIAL).inputs] == [tuple(HEADS[1])]
 
 
 def test_a_table_seen_off_its_place_makes_the_robot_relocalise_and_look_again(run_tree):

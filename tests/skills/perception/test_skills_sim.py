@@ -284,6 +284,7 @@ def test_an_object_of_another_height_is_not_the_learned_one_it_looks_like(tmp_pa
         can = max(heights, key=heights.get)
         services.perception.settings.height_tolerance = 1.0          # heights ignored: fooled
         assert tall_cup_and_the_rest()[0] == cup
+        services.perception.forget()                 # that sure (and wrong) sighting would be recalled
         services.perception.settings.height_tolerance = 0.015
         assert tall_cup_and_the_rest() == (None, [can])
     finally:
