@@ -400,7 +400,10 @@ def test_a_lost_bus_is_reported_and_the_states_marked_stale(procs, clients):
         time.sleep(0.05)
     assert status.faults[0].code == "bus" and emu.path in status.faults[0].message
     watch.wait(lambda s: not any(s.fresh), 1.0)
-    assert "bus" in watch.codes()
+    deadline = time.monotonic() + 1.0           # events are published after the cycle, apart from states
+    while "bus" not in watch.codes():
+        assert time.monotonic() < deadline, f"no 'bus' event, only {watch.codes()}"
+        time.sleep(0.02)
 
 
 def test_estop_in_torque_off_mode_releases_into_holding(procs, clients):
