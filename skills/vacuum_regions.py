@@ -39,6 +39,8 @@ class VacuumRegions(WorkerSkill):
         """Metres between neighbouring lanes (the nozzle takes about 4 cm: at most 0.04)."""
         working_height: float = Field(0.01, ge=0.0, le=0.03)
         """Nozzle height above the table while passing, metres."""
+        margin: float = Field(0.015, ge=0.0, le=0.05)
+        """Metres the pass reaches beyond each side of the region's box (grains scatter round a spill)."""
         move_aside: int = Field(2, ge=0, le=4)
         """Objects in the arm's way set aside (and put back) to pass a region, at most; 0: never."""
 
@@ -83,7 +85,8 @@ class VacuumRegions(WorkerSkill):
     def _pass(self, m, vac, reach: Reach, region: DebrisRegion, token) -> float:
         centre = ((region.box[0] + region.box[2]) / 2, (region.box[1] + region.box[3]) / 2)
         plan = reach.plan(centre, f"vacuum debris {region.id}", lambda: plan_vacuum(
-            m, region, token, lane_spacing=self.params.lane_spacing, working_height=self.params.working_height))
+            m, region, token, lane_spacing=self.params.lane_spacing, working_height=self.params.working_height,
+            pad=self.params.margin))
         return vacuum(m, vac, plan, token)
 
     def _current(self, m) -> list[SceneObject]:
