@@ -221,6 +221,7 @@ class Perception:
             out = []
             for k, obj in enumerate(found):
                 obj.meta["stamp"] = observation.stamp       # which observation its masks belong to
+                obj.meta["partial"] = partial(obj, frame)   # cut by the image border
                 out.append(scene_object(f"obj{k + 1}", obj))
             return out
 

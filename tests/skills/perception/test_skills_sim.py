@@ -289,3 +289,28 @@ def test_an_object_of_another_height_is_not_the_learned_one_it_looks_like(tmp_pa
         assert tall_cup_and_the_rest() == (None, [can])
     finally:
         services.close()
+
+
+def test_an_object_cut_by_the_image_border_is_marked_and_seen_whole_when_looked_at(learned):
+    """detect_objects marks what the border cuts (its footprint is the part in view); looked at
+    squarely, the same object is whole and its footprint larger."""
+    def detect(look):
+        outcome, bb, entries = run(learned, f"""
+  sequence:
+    - look_at: {look}
+    - observe
+    - detect_table: {{learned: table}}
+    - detect_objects
+""")
+        return bb["objects"] if outcome.result == "success" else []
+
+    for pan in (0.3, -0.3, 0.4, -0.4, 0.5, -0.5):
+        objects = detect(f"{{pan: {pan}, tilt: 0.45}}")
+        cut = [o for o in objects if o.partial]
+        if cut:
+            break
+    assert cut and any(not o.partial for o in objects)
+    part = cut[0]
+    again = detect(f"{{table: table, at: [{part.position[0]:.3f}, {part.position[1]:.3f}]}}")
+    whole = min(again, key=lambda o: math.dist(o.position, part.position))
+    assert not whole.partial and whole.size[0] * whole.size[1] > part.size[0] * part.size[1]
