@@ -76,7 +76,7 @@ class VacuumRegions(WorkerSkill):
                     hopeless &= getattr(error, "final", False)
                     self.event(f"debris {region.id} not vacuumed: {error}")
                 self.progress((k + 1) / len(self.regions), "vacuuming")
-            m.move_named("stow", token)
+            retreat(m, token)
         if failed:
             raise MotionError(f"{len(failed)} of {len(self.regions)} debris regions could not be vacuumed: "
                               + "; ".join(failed), final=hopeless)

@@ -383,11 +383,17 @@ def vacuum(motion: Motion, vac, plan: VacuumPlan, token) -> float:
 
 # ------------------------------------------------------------------ backing off
 def retreat(motion: Motion, token, *, back: float = 0.08, pose: str = "stow") -> None:
-    """Back the tool off along its approach axis (or straight up), then go to the named safe pose."""
+    """Back the tool off along its approach axis (or straight up), then go to the named safe pose.
+
+    An arm left touching an object (a finger opened beside a can after an
+    empty grasp) starts every plan in collision; the back-off may leave such
+    a contact, or no later motion could start.
+    """
     m = motion
     tool = m.tool_pose()
+    touching = [pair for pair in m.model.contacts(m.q()) if any(n.startswith("obj:") for n in pair)]
     for direction in (-tool.rotation[:, 2], np.array([0.0, 0.0, 1.0])):
-        line = m.line(m.q(), tool.position + back * direction)
+        line = m.line(m.q(), tool.position + back * direction, allow=touching)
         if line:
             m.execute(line.waypoints, token, "the back-off", checked=True)
             break
@@ -526,7 +532,7 @@ def fetch(motion: Motion, navigation, perception, gripper, obj: SceneObject, tab
         if perception is None:
             raise
         event(f"{slip}: looking again")
-    m.move_named("stow", token)            # the arm out of the camera's view
+    retreat(m, token)                      # the arm out of the camera's view (and off anything it touches)
     return grasp(m, gripper, attempt(), token, force=force, event=event)
 
 

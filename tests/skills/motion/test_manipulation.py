@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from motion_stage import arm_at_rest, failures, halt_took, memorise_table, pose_error, run, stowed, work_on, world
+from motion_stage import (arm_at_rest, failures, halt_took, memorise_table, pose_error, run, stowed, table_estimate,
+                          work_on, world)
 from skills.plan_and_move import PlanAndMove
 from skills.robots.sim import lockstep
 
@@ -49,6 +50,32 @@ def test_plan_and_move_puts_the_tool_where_asked(robot):
     outcome, _, entries = run(robot, "  plan_and_move: {pose: stow}\n")
     assert outcome.result == "success", failures(entries)
     assert stowed(robot) and arm_at_rest(robot)
+
+
+def test_an_arm_left_touching_an_object_backs_off_it_and_stows(robot):
+    """A finger against an object (as an empty grasp beside a can can leave it): no plan starts from
+    there, but retreat backs away from the contact and stows the arm."""
+    from skills.services.manipulation import retreat
+    from skills.types import SceneObject
+
+    target = np.array([0.45, 0.05, 0.90])
+    outcome, _, entries = run(robot, f"  plan_and_move: {{position: {target.tolist()}, pointing: down}}\n")
+    assert outcome.result == "success", failures(entries)
+    m = robot.motion
+    table = table_estimate(robot)
+    with m.lock:
+        m.set_scene(table, [])
+        finger = m.model.pose(m.q(), "gripper_right_finger_link").position          # base frame
+        at = np.linalg.inv(m.base_T_table()) @ [*finger, 1.0]
+        can = SceneObject("obj99", (float(at[0]), float(at[1])), 0.0, (0.05, 0.05, float(at[2]) + 0.01),
+                          "cylinder")
+        m.set_scene(table, [can])
+        assert any("obj:obj99" in pair for pair in m.model.contacts(m.q()))
+        with pytest.raises(Exception, match="start is in collision"):
+            m.move_named("stow", None)
+        retreat(m, None)
+    assert stowed(robot) and arm_at_rest(robot)
+    m.set_scene(table, [])
 
 
 def test_plan_and_move_out_of_reach_fails_saying_so_and_leaves_the_arm(robot):
