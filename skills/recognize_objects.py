@@ -60,6 +60,6 @@ def _describe(o: SceneObject) -> str:
 
 
 def _unsure(o: SceneObject) -> str:
-    if o.detail is not None and o.detail.meta.get("partial"):
+    if o.partial:
         return f"{o.id} (partly out of view)"
     return f"{o.id} ({'like ' + o.label if o.label else 'rubbish?'}, confidence {o.confidence:.2f})"

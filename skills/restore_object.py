@@ -18,7 +18,7 @@ import math
 
 from executive import Status
 from skills._worker import WorkerSkill
-from skills.services.manipulation import CLOSE_FORCE, fetch, free_spots, put, retreat
+from skills.services.manipulation import CLOSE_FORCE, fetch, free_spots, put, put_first, retreat
 from skills.services.motion import MotionError
 from skills.types import SceneObject, TableEstimate
 
@@ -89,21 +89,17 @@ class RestoreObject(WorkerSkill):
     def _set_down(self, m, nav, gripper, held, token, common) -> str:
         """Put a held object back where it was taken from, else on the nearest free spot of the table."""
         seen = held.object
+        back = (*seen.position, seen.yaw)
+        spots = [back] + free_spots(self.table, self.objects, seen, seen.position)
         try:
-            put(m, nav, gripper, held, (*seen.position, seen.yaw), self.table, self.objects, token, **common)
+            where = put_first(m, nav, gripper, held, spots, self.table, self.objects, token, **common)
+        except MotionError as error:
+            raise MotionError(f"still holding {seen.label or seen.id}: it could be put down nowhere on the table "
+                              f"({error}); take it from the gripper", final=True)
+        if where == back:
             return "back where it was"
-        except MotionError as back:
-            tried = [f"back where it was: {back}"]
-        for spot in free_spots(self.table, self.objects, seen, seen.position):
-            self.event(f"cannot put {seen.label or seen.id} back ({tried[-1]}); setting it down at "
-                       f"({spot[0]:+.2f}, {spot[1]:+.2f}) instead")
-            try:
-                put(m, nav, gripper, held, spot, self.table, self.objects, token, **common)
-                return f"down at ({spot[0]:+.2f}, {spot[1]:+.2f}), a free spot"
-            except MotionError as error:
-                tried.append(f"at ({spot[0]:+.2f}, {spot[1]:+.2f}): {error}")
-        raise MotionError(f"still holding {seen.label or seen.id}: it could be put down nowhere on the table "
-                          f"({'; '.join(tried)}); take it from the gripper", final=True)
+        self.event(f"{seen.label or seen.id} could not be put back; set down on a free spot", at=list(where))
+        return f"down at ({where[0]:+.2f}, {where[1]:+.2f}), a free spot"
 
     def done(self, result) -> Status:
         return Status.SUCCESS

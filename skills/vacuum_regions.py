@@ -25,7 +25,7 @@ from pydantic import Field
 
 from executive import Status
 from skills._worker import WorkerSkill
-from skills.services.manipulation import Reach, fetch, free_spots, plan_vacuum, put, retreat, vacuum
+from skills.services.manipulation import Reach, fetch, free_spots, plan_vacuum, put, put_first, retreat, vacuum
 from skills.services.motion import MotionError
 from skills.services.navigation import NavigationError
 from skills.types import DebrisRegion, SceneObject, TableEstimate
@@ -128,17 +128,14 @@ class VacuumRegions(WorkerSkill):
                 self.event(f"{_named(obj)} put back after vacuuming debris {region.id}")
 
     def _set_down(self, m, held, spots, objects, token, common) -> tuple[float, float, float]:
-        """Put ``held`` on the first of ``spots`` it can be put on; where it went."""
+        """Put ``held`` on the first of ``spots`` it can be put on (where it went), else back where it stood."""
         nav, gripper = self.service("navigation"), self.service("gripper")
-        tried = []
-        for spot in spots:
-            try:
-                put(m, nav, gripper, held, spot, self.table, objects, token, **common)
-                return spot
-            except MotionError as error:
-                tried.append(f"({spot[0]:+.2f}, {spot[1]:+.2f}): {error}")
-        put(m, nav, gripper, held, (*held.object.position, held.object.yaw), self.table, objects, token, **common)
-        raise MotionError(f"{_named(held.object)} could be set aside nowhere ({'; '.join(tried)}); put back")
+        try:
+            return put_first(m, nav, gripper, held, spots, self.table, objects, token, **common)
+        except MotionError as error:
+            put(m, nav, gripper, held, (*held.object.position, held.object.yaw), self.table, objects, token,
+                **common)
+            raise MotionError(f"{_named(held.object)} could be set aside nowhere ({error}); put back")
 
     def done(self, result) -> Status:
         return Status.SUCCESS

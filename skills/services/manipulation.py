@@ -545,6 +545,19 @@ def put(motion: Motion, navigation, gripper, held: Held, target, table: TableEst
     place(m, gripper, held, plan, token)
 
 
+def put_first(motion: Motion, navigation, gripper, held: Held, targets, table: TableEstimate, objects, token,
+              **kw) -> tuple[float, float, float]:
+    """:func:`put` at the first of ``targets`` that works; which one. MotionError naming each one's reason."""
+    tried = []
+    for target in targets:
+        try:
+            put(motion, navigation, gripper, held, target, table, objects, token, **kw)
+            return tuple(target)
+        except MotionError as error:
+            tried.append(f"at ({target[0]:+.2f}, {target[1]:+.2f}): {error}")
+    raise MotionError("; ".join(tried) or "no place to try")
+
+
 def free_spots(table: TableEstimate, objects, held: SceneObject, near, *, count: int = 3,
                edge: float = 0.04, gap: float = 0.02, step: float = 0.025) -> list[tuple[float, float, float]]:
     """Up to ``count`` table poses (x, y, yaw) where ``held`` fits with ``gap`` round it, nearest ``near``.

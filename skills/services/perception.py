@@ -302,7 +302,7 @@ class Perception:
         given = {o.label for o in seen if o.label}
         out = []
         for o in seen:
-            if o.label is None and not o.detail.meta.get("partial"):
+            if o.label is None and not o.partial:
                 near = [g for g in self._sightings if g.table == table and g.label not in given
                         and math.dist(g.position, o.position) <= s.association]
                 if near:
