@@ -4,8 +4,8 @@ doc: >
   Put a learned table back into its tidy state (the task execution of Attamimi
   et al. 2013). Each round looks at the table from the views it was learned
   from, one view at a time, and tidies what that view shows: rubbish first
-  (its material decides the bin), then the known objects back to their places
-  (those in place are left), then the debris is vacuumed. Then the table is
+  (its material decides the bin), then the debris is vacuumed, then the known
+  objects go back to their places (those in place are left). Then the table is
   verified from all the views at once; while it is not tidy the robot goes
   round again, up to max_rounds, and fails saying what is still wrong.
 

@@ -3,8 +3,8 @@ name: tidy_view
 doc: >
   Tidy what one view of the table shows: drive back to where the table is
   looked at from, turn the head to the view, observe, find the table, detect
-  and recognise the objects, throw the rubbish away, put the known objects
-  back, vacuum the debris. The objects are handled in two passes so that the
+  and recognise the objects, throw the rubbish away, vacuum the debris, put
+  the known objects back. The objects are handled in two passes so that the
   rubbish is gone before a known object needs the place it stands on, and an
   object this view shows only in part (cut by the image border: its place,
   size and label are not to be trusted) is left to a view that shows it; the
@@ -26,6 +26,7 @@ blackboard:
   observations: {type: "list[Observation]", default: []}
   table_seen: TableEstimate
   objects: "list[SceneObject]"
+  present: {type: "list[SceneObject]", doc: "the objects on the table when the debris is looked for (detected, not recognised)"}
   object: SceneObject
   debris: "list[DebrisRegion]"
 
@@ -66,6 +67,36 @@ root:
                 remap: {object: $object, objects: $objects, table_seen: $table_seen, observation: $observation,
                         robot_pose: $robot_pose}
 
+    # Debris in this view, looked for afresh from the viewpoint once the rubbish is gone
+    # (picking moved the base and the head), and vacuumed before the known objects go back:
+    # a spill on a tidy place would be covered by its object. What is present now is kept
+    # apart from the recognised objects the known pass still needs; the objects' pixels are
+    # left out (what they hide shows next round).
+    - force_success:            # a view whose debris could not be handled still puts its objects back
+        child:
+          sequence:
+            name: debris
+            children:
+              - sequence:
+                  name: look_for_debris
+                  children:
+                    - subtree: {tree: go_to_viewpoint, params: {table: "${table}"}, remap: {robot_pose: $robot_pose}}
+                    - look_at: {pan: $pan, tilt: $tilt}
+                    - observe
+                    - subtree:
+                        tree: find_table
+                        params: {table: "${table}", max_offset: "${max_table_offset}"}
+                        remap: {observation: $observation, table_seen: $table_seen, robot_pose: $robot_pose}
+                    - detect_objects: {table: $table_seen, objects: $present}
+                    - detect_debris: {table: $table_seen, objects: $present}
+              - selector:
+                  name: vacuum
+                  children:
+                    - check: {condition: "len(debris) == 0", name: no_debris}
+                    - retry:
+                        attempts: 2
+                        child: {vacuum_regions: {table: $table_seen, objects: $present}}
+
     - for_each:
         name: known_objects
         items: objects
@@ -79,26 +110,3 @@ root:
                 tree: restore_known
                 params: {attempts: "${grasp_attempts}"}
                 remap: {object: $object, objects: $objects, table_seen: $table_seen}
-
-    # Debris in this view, looked for afresh from the viewpoint: picking and placing moved
-    # the base and the head, and the rubbish that stood on the table is gone (the objects'
-    # pixels are left out; what they still hide shows next round).
-    - sequence:
-        name: look_for_debris
-        children:
-          - subtree: {tree: go_to_viewpoint, params: {table: "${table}"}, remap: {robot_pose: $robot_pose}}
-          - look_at: {pan: $pan, tilt: $tilt}
-          - observe
-          - subtree:
-              tree: find_table
-              params: {table: "${table}", max_offset: "${max_table_offset}"}
-              remap: {observation: $observation, table_seen: $table_seen, robot_pose: $robot_pose}
-          - detect_objects: {table: $table_seen}
-          - detect_debris: {table: $table_seen}
-    - selector:
-        name: vacuum
-        children:
-          - check: {condition: "len(debris) == 0", name: no_debris}
-          - retry:
-              attempts: 2
-              child: {vacuum_regions: {table: $table_seen}}

@@ -114,6 +114,30 @@ def test_debris_is_vacuumed(run_tree):
     assert given["debris"] == debris and given["table"] is TABLE
 
 
+def test_debris_is_vacuumed_before_known_objects_go_back_around_what_is_on_the_table_then(run_tree):
+    """A spill on a tidy place is vacuumed before the object goes back onto it: after the rubbish,
+    before the restore; vacuum_regions avoids the objects detected when the debris was looked for
+    (the rubbish gone), and restore_object still gets the recognised object."""
+    spill = DebrisRegion("debris1", (0.25, 0.15, 0.35, 0.25), 0.004)      # under the cup's tidy place
+    scene = Scene([[rubbish("obj3", (0.2, -0.1)), cup()]], HEADS[:1], materials={"obj3": "paper"},
+                  debris={0: [spill]})
+    run = clean(run_tree, scene)
+    assert run.status is Status.SUCCESS
+    discard, vacuum, restore = run.mock(DISCARD), run.mock(VACUUM), run.mock(RESTORE)
+    assert discard.start_ticks[0] < vacuum.start_ticks[0] < restore.start_ticks[0]
+    (swept,) = vacuum.inputs
+    assert swept["debris"] == [spill]
+    assert [(o.id, o.label) for o in swept["objects"]] == [("obj1", None)]
+    assert [(o.id, o.label) for o in (i["object"] for i in restore.inputs)] == [("obj1", "red_cup")]
+
+
+def test_known_objects_go_back_when_the_view_for_debris_fails(run_tree):
+    """Debris that cannot be looked for (or vacuumed) does not keep the known objects off their places."""
+    run = clean(run_tree, Scene([[cup()]], HEADS[:1]), mocks={DETECT_DEBRIS: "failure"}, max_rounds=1)
+    assert ids(run, RESTORE) == ["obj1"]
+    assert run.mock(DETECT_DEBRIS).starts == 1
+
+
 def test_no_debris_no_vacuuming(run_tree):
     """A view without debris does not start vacuum_regions."""
     run = clean(run_tree, Scene([[cup()]], HEADS[:1]))
