@@ -34,6 +34,9 @@ ACCELERATION_UNIT_RAD_S2 = 214.577 * 2.0 * math.pi / 3600.0
 POSITION_UNIT_RAD = 2.0 * math.pi / TICKS_PER_TURN
 RETURN_DELAY_UNIT_S = 2e-6
 BUS_WATCHDOG_UNIT_S = 0.020
+# Output torque per ampere of current, from the e-Manual's stall figures at 12 V (4.1 N m at
+# 2.3 A); the curve is close to linear below stall, which is where holding and weighing are.
+TORQUE_PER_AMP = 4.1 / 2.3
 
 EEPROM_END = 64              # addresses below this are EEPROM
 TABLE_SIZE = 148             # the emulated table covers 0..147

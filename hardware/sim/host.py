@@ -9,7 +9,9 @@ the physical parts:
   in-process Dynamixel emulator (``hardware.emulator.Emulator`` is the
   world's joint source); the world's gripper obstruction goes into the
   emulator's finger servo (``set_joint_obstacle``), so the servo stalls on a
-  held object and the hardware node reports ``holding`` from its current;
+  held object and the hardware node reports ``holding`` from its current,
+  and the held object's weight into the arm servos' loads (``set_load``,
+  ``hardware.sim.load``), so the node reports it in the arm's effort;
 - the hardware node as a child process on the emulator's pty
   (``NodeProcess``: the SDK must not share the emulator's process). It is
   the Zenoh hub, listening on ``listen``, and runs without a vacuum output:
@@ -35,6 +37,7 @@ from __future__ import annotations
 import collections
 import json
 import logging
+import math
 import re
 import socket
 import threading
@@ -54,6 +57,7 @@ from hardware.zenoh.keys import Keys
 from hardware.zenoh.session import DEFAULT_ENDPOINT, SessionError, open_session
 
 from . import stage
+from .load import arm_currents, current_noise
 from .scene import Scene
 from .world import HEAD, STOW, World
 
@@ -61,6 +65,7 @@ log = logging.getLogger("tablebot.sim.host")
 
 GOAL_ADDRESS = ct.field("goal_position").address
 FINGER = "gripper_finger_joint"
+LOAD_PERIOD = 0.02           # s between arm load updates: fresh noise often enough to average, few emulator locks
 
 
 class HostError(RuntimeError):
@@ -197,6 +202,8 @@ class SimHost:
         self._stepping = threading.Event()
         self._stepper: threading.Thread | None = None
         self._obstruction: float | None = None
+        self._current_noise = current_noise(self.seed)
+        self._load_at = -math.inf
         self._closed = False
 
     # ------------------------------------------------------------ life cycle
@@ -299,11 +306,17 @@ class SimHost:
             last = now
 
     def _couple(self) -> None:
-        """The world's held object is the finger servo's obstacle: it stalls there and squeezes."""
+        """The world's held object is the finger servo's obstacle (it stalls there and squeezes) and
+        the arm servos' load (a fresh noisy reading every ``LOAD_PERIOD`` of world time)."""
         obstruction = self.world.gripper_obstruction()
         if obstruction != self._obstruction:
             self.emulator.set_joint_obstacle(FINGER, lower=obstruction)
             self._obstruction = obstruction
+        if self.world.time - self._load_at >= LOAD_PERIOD:
+            self._load_at = self.world.time
+            for joint, amps in arm_currents(self.world, self._current_noise).items():
+                servo = self.map.by_joint(joint)   # the load is in tick direction, the node reports joint direction
+                self.emulator.set_load(servo.id, math.copysign(1.0, servo.joint_per_tick) * amps)
 
     # ------------------------------------------------------------ stage and truth (worker thread)
     @staticmethod

@@ -4,8 +4,10 @@ The simulation needs the poses of a handful of frames (the two optical
 frames, the gripper's tool centre point and fingers, the vacuum nozzle, the
 laser) and of the links' visual shapes (so the arm shows up in the camera),
 all relative to ``base_link``; the world composes them with the base's SE(2)
-pose. The URDF's mimic joint (the right finger) is given the left finger's
-value here, since Pinocchio is built without mimic support by default.
+pose. It also needs the torques a held object's weight costs the arm's
+joints (``balancing_torques``), which the simulated servos feel as load.
+The URDF's mimic joint (the right finger) is given the left finger's value
+here, since Pinocchio is built without mimic support by default.
 
 This is the one place the simulation touches the robot model; planning has
 its own (``planning``), built from the same file.
@@ -82,6 +84,22 @@ class RobotModel:
         pin.updateGeometryPlacements(self.model, self.data, self.visual, self.visual_data)
         return [m.homogeneous.copy() for m in self.visual_data.oMg]
 
+    def balancing_torques(self, joints: Mapping[str, float], frame: str, point, force,
+                          names: tuple[str, ...] | None = None) -> np.ndarray:
+        """Torques (N m, each joint's positive direction) that hold still a ``force`` (N) acting at ``point``.
+
+        ``point`` moves rigidly with ``frame``; both vectors are in base_link. The torques are
+        ``-J^T force``, with J the linear Jacobian of the point (world-aligned), for the joints
+        ``names`` (default the arm's).
+        """
+        q = self.configuration(joints)
+        fid = self.model.getFrameId(frame)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        jac = pin.computeFrameJacobian(self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        lever = np.asarray(point, float) - self.data.oMf[fid].translation
+        linear = jac[:3] - pin.skew(lever) @ jac[3:]
+        idx = [self.model.joints[self.model.getJointId(n)].idx_v for n in (names or ARM)]
+        return -linear[:, idx].T @ np.asarray(force, float)
 
     def solve(self, frame: str, target: np.ndarray, start: Mapping[str, float], joints=None,
               iterations: int = 300, tolerance: float = 1e-4) -> dict[str, float] | None:

@@ -37,7 +37,10 @@ reads all three at one instant): the benchmark's honest robot time. Devices
 stamp with ``world.time``, so stamps and ``clock.now()`` agree.
 
 **Surprises.** Servos are ideal (the measured position is the command: no
-lag, no current except the gripper's squeeze); a held base velocity races
+lag; no current but the gripper's squeeze and the held object's weight,
+which the arm servos feel as the torque it costs each joint, with a
+reading's noise, ``hardware.sim.load``; the arm's own weight is not felt,
+the head's effort is zero); a held base velocity races
 with everything else while a trajectory runs; several threads sleeping at
 once are served in deadline order, so only one control loop at a time is
 deterministic. There are no bus faults.
@@ -68,6 +71,7 @@ from hardware.node.gripper import GripperController
 from hardware.node.group import GroupController
 from hardware.zenoh import messages as m
 
+from .load import arm_currents, current_noise
 from .scene import Scene
 from .world import World
 
@@ -96,6 +100,7 @@ class Lockstep:
         self.lock = threading.RLock()
         self.cond = threading.Condition(self.lock)
         self.world = World(scene, **self._world_options)
+        self.current_noise = current_noise(seed)
         self.joints = self.world.joints            # DirectJoints, kept across restaged worlds
         self.groups: dict[str, GroupController] = {}
         for name in self.map.groups:
@@ -405,9 +410,11 @@ class LockstepJoints:
             ls.catch_up()
             q = ls.world.joint_positions()
             v = self._g.v.copy()
+            load = arm_currents(ls.world, ls.current_noise) if self.group == "arm" else {}
             return JointState(stamp=ls.world.time, names=self.joint_names,
                               position=np.array([q[n] for n in self.joint_names]), velocity=v,
-                              effort=np.zeros(len(v)), moving=np.abs(v) > 1e-4)
+                              effort=np.array([load.get(n, 0.0) for n in self.joint_names]),
+                              moving=np.abs(v) > 1e-4)
 
     def moving(self) -> bool:
         return bool(self.state().moving.any())

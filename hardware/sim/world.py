@@ -10,7 +10,9 @@ Protocols of ``hardware.interfaces`` in process:
 - ``world.vacuum`` (``Vacuum``): suction on / off;
 - joints: ``world.joints`` is the ``JointSource`` (``DirectJoints`` by
   default: ``world.joints.set_positions({...})``); read the measured state
-  with ``world.joint_positions()``.
+  with ``world.joint_positions()``; ``world.holding_torques()`` is what the
+  held object's weight costs each arm joint (the back ends turn it into
+  the arm servos' current).
 
 Time advances only in ``step(dt)`` (deterministic, for tests) or, for an
 executive that expects the world to run by itself, in a background thread
@@ -38,10 +40,11 @@ from .catalogue import Item
 from .geometry import Part, SceneGeometry, texel_sizes
 from .atlas import TextureAtlas
 from .joints import DirectJoints, JointSource
-from .kinematics import robot_model
+from .kinematics import ARM, robot_model
 from .laser import SimLaser
 from .lighting import Lighting, lighting
-from .manipulation import THROW_SPEED, Hand, landing, upright, vacuum_sweep
+from .manipulation import GRAVITY, THROW_SPEED, Hand, landing, upright, vacuum_sweep
+from .mass import mass
 from .materials import MATERIALS, Material
 from .meshes import Mesh, box, flakes, lathe
 from .poses import from_pos_quat, inverse, se2, yaw_of
@@ -221,6 +224,24 @@ class World:
     def gripper_obstruction(self) -> float | None:
         """How far the finger joint can close (m), or None when nothing is between the fingers."""
         return None if self.hand.held is None else self.hand.width / 2
+
+    def holding_torques(self) -> dict[str, float]:
+        """Torque (N m, in the joint's positive direction) each arm joint exerts to hold the held object still.
+
+        The object's weight (``mass``) acts at its centre, carried by the tool; nothing held, no torque.
+        Only the held object weighs: the arm's own links are weightless, as if its servos were ideal (the
+        URDF's arm stretched out needs ~10 N m at the shoulder, over an XM430's 4.1 N m stall torque, so
+        its own weight is not simulated).
+        """
+        with self.lock:
+            if self.hand.held is None:
+                return dict.fromkeys(ARM, 0.0)
+            o = self.objects[self.hand.held]
+            v = o.item.mesh().vertices
+            centre = inverse(self.base_pose_matrix()) @ o.pose @ np.r_[(v.min(0) + v.max(0)) / 2, 1.0]
+            tau = self.robot.balancing_torques(self.joint_positions(), "gripper_tcp", centre[:3],
+                                               (0.0, 0.0, -mass(o.item) * GRAVITY))
+            return dict(zip(ARM, tau.tolist()))
 
     def base_pose_matrix(self) -> np.ndarray:
         return se2(*self.base.pose)

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from hardware.sim.kinematics import robot_model
-from hardware.sim.poses import inverse
+from hardware.sim import catalogue
+from hardware.sim.kinematics import ARM, robot_model
+from hardware.sim.poses import inverse, se2
 from hardware.sim.scene import Scene
-from hardware.sim.world import World
+from hardware.sim.world import STOW, World
 
 TABLE_X = 2.0     # oak_table centre; its near edge is at x = 1.4
 BASE_X = 0.75
@@ -45,3 +46,21 @@ def move_tool(world: World, position, rotation=SIDE_GRASP, frame: str = "gripper
 def set_fingers(world: World, finger: float, dt: float = 0.02) -> None:
     world.joints.set_positions({"gripper_finger_joint": finger})
     world.step(dt)
+
+
+# the tool reaching out to the robot's right front (base_link), so that every lever of the arm is long
+REACH = (0.55, -0.25, 0.95)
+
+
+def in_hand_scene(item: str) -> Scene:
+    """The arm reaching out (side grasp at ``REACH``), ``item`` standing free centred between its open
+    fingers: closing them holds it there."""
+    model = robot_model()
+    target = np.eye(4)
+    target[:3, :3], target[:3, 3] = SIDE_GRASP, REACH
+    q = model.solve("gripper_tcp", target, STOW)
+    scene = bare_scene()
+    scene.joints.update({n: q[n] for n in ARM})
+    tcp = se2(BASE_X, 0.0, 0.0) @ model.frames(q)["gripper_tcp"]
+    scene.place_free(item, tcp[:3, 3] - [0.0, 0.0, catalogue.item(item).size[2] / 2])
+    return scene
