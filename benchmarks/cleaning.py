@@ -34,18 +34,23 @@ import trees  # noqa: E402
 from executive.loader import Loader  # noqa: E402
 from executive.record import RunRecord  # noqa: E402
 from executive.runner import Runner  # noqa: E402
-from hardware.sim import generate  # noqa: E402
+from hardware.sim import catalogue, generate  # noqa: E402
 from hardware.sim.grade import grade  # noqa: E402
+from hardware.sim.mass import mass  # noqa: E402
 from skills.robots.sim import full_stack, lockstep  # noqa: E402
 
 
-def run_tree(services, name: str, params: dict, record: Path | None):
-    """One shipped tree on ``services``; (outcome, the failure messages in order)."""
+def run_tree(services, name: str, params: dict, record: Path | None, weighings: list | None = None):
+    """One shipped tree on ``services``; (outcome, the failure messages in order). ``weighings`` gets
+    each weighing of ``discard`` beside the mass of what the hand truly held."""
     failures: list[str] = []
 
     def collect(_runner, batch) -> None:
         failures.extend(f"{e['node'].split('/')[-1]}: {e['message']}" for e in batch
                         if e["kind"] in ("failure", "error"))
+        for e in batch:
+            if weighings is not None and e["kind"] == "event" and "mass" in e.get("data", {}):
+                weighings.append(_weighing(services, e))
 
     tree = Loader().load(trees.path(name), params)
     clock = getattr(services.clock, "runner_clock", None)
@@ -76,8 +81,10 @@ def episode(seed: int, robot: str, rounds: int, work: Path, records: Path | None
                                     if o["name"] == t["name"] and o["position"] != t["position"]),
                        "rubbish": sum(o["kind"] == "rubbish" for o in messy["objects"]),
                        "debris": len(messy["debris"])}
+        weighings: list[dict] = []
         cleaned, failures = run_tree(services, "clean_table", {"max_rounds": rounds},
-                                     records / f"{seed}-clean_table" if records else None)
+                                     records / f"{seed}-clean_table" if records else None, weighings)
+        out["weighings"] = weighings
         g = grade(tidy, services.sim.truth())
         out.update(known_in_place=list(g.known_count), rubbish_in_bin=list(g.rubbish_count))
         out.update(success=g.success, known=g.known, rubbish=g.rubbish, debris=g.debris,
@@ -88,6 +95,20 @@ def episode(seed: int, robot: str, rounds: int, work: Path, records: Path | None
         services.close()
         out["wall_time"] = round(time.perf_counter() - started, 1)
     return out
+
+
+def _weighing(services, event: dict) -> dict:
+    """A weighing event beside the truth: the item the hand holds while the event arrives (the
+    robot has yet to drive to the bin) and its simulated mass."""
+    held = services.sim.truth()["held"]
+    item = catalogue.item(_truth_item(services, held)) if held else None
+    return {"held": held, "material": item.material if item else None,
+            "true_mass": round(mass(item), 4) if item else None, "mass": event["data"]["mass"],
+            "sigma": event["data"]["sigma"], "message": event["message"]}
+
+
+def _truth_item(services, name: str) -> str:
+    return next(o["item"] for o in services.sim.truth()["objects"] if o["name"] == name)
 
 
 def _robot_time(services) -> float:
@@ -105,6 +126,8 @@ def summary(episodes: list[dict]) -> dict:
         done, total = (sum(e.get(key, (0, 0))[i] for e in episodes) for i in (0, 1))
         return round(done / total, 3) if total else None
 
+    weighed = [w for e in episodes for w in e.get("weighings", []) if w["true_mass"] is not None]
+    errors = [abs(w["mass"] - w["true_mass"]) for w in weighed]
     robot = sum(e["robot_time"] for e in episodes)
     wall = sum(e["wall_time"] for e in episodes)
     return {"episodes": n, "success_rate": rate("success"), "known_rate": rate("known"),
@@ -112,7 +135,11 @@ def summary(episodes: list[dict]) -> dict:
             "known_objects_in_place": share("known_in_place"), "rubbish_items_in_bin": share("rubbish_in_bin"),
             "verdict_tidy_rate": round(sum(e.get("verdict") == "success" for e in episodes) / n, 3) if n else 0.0,
             "robot_time_mean": round(robot / n, 1) if n else 0.0, "wall_time_mean": round(wall / n, 1) if n else 0.0,
-            "wall_per_robot": round(wall / robot, 3) if robot else None}
+            "wall_per_robot": round(wall / robot, 3) if robot else None,
+            "weighings": len(weighed),
+            "weighing_error_mean": round(sum(errors) / len(errors), 4) if errors else None,
+            "weighing_error_max": round(max(errors), 4) if errors else None,
+            "weighings_changing_the_bin": sum("NIR said" in w["message"] for w in weighed)}
 
 
 def main(argv=None) -> int:
@@ -147,6 +174,9 @@ def main(argv=None) -> int:
           f"{s['rubbish_items_in_bin']} (shares of all, over the episodes)")
     print(f"  robot time {s['robot_time_mean']:.0f} s, wall time {s['wall_time_mean']:.0f} s per episode: "
           f"wall / robot {s['wall_per_robot']} (goal <= 0.2)")
+    if s["weighings"]:
+        print(f"  weighings {s['weighings']}: error mean {s['weighing_error_mean'] * 1e3:.1f} g, max "
+              f"{s['weighing_error_max'] * 1e3:.1f} g; the weight changed the NIR's bin {s['weighings_changing_the_bin']} times")
     if args.json:
         args.json.write_text(json.dumps({"robot": args.robot, "seed": args.seed, "rounds": args.rounds,
                                          "summary": s, "episodes": episodes}, indent=1))

@@ -21,7 +21,12 @@ Four experiments, each printed as markdown tables and written to ``--json``
    for each pixel feature set with the notes' smoothing (mean), the product
    of posteriors and, for the default features, the object stage
    (``perception.material_object``); all of a feature set's rows come from
-   the same map of each fold.
+   the same map of each fold. One more row adds the heft (``perception.heft``,
+   learned from the calibration samples' masses): the default map's
+   posteriors fused with a weighing of the item (its simulated mass plus
+   Gaussian noise of ``--weighing-sigma``) over the volume of the box
+   perception measured in that view: what ``discard`` does with the object
+   in the hand.
 3. **debris**: tables of four kinds, the GMM learned on the tidy table,
    then a clean scene and messy scenes with spills of the 15 debris kinds;
    PASCAL VOC rule in the colour image (IoU > 0.5, duplicates are false
@@ -36,7 +41,8 @@ whether each is met (``paper_comparison`` and ``goals`` in the JSON).
 
     .venv/bin/python benchmarks/recognition.py [--seed N] [--quick] [--json FILE]
                                                [--plots DIR] [--only objects,material,...]
-                                               [--views-cache FILE] [--report JSON]
+                                               [--views-cache FILE] [--weighing-sigma KG]
+                                               [--report JSON]
 
 ``--seed`` chooses the test poses, camera placements and scenes; ``--quick``
 uses fewer objects and views (~8 minutes instead of ~25 on the loaded
@@ -51,6 +57,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
 import json
 import os
 import pickle
@@ -62,6 +69,9 @@ from pathlib import Path
 import numpy as np
 
 from hardware.sim import catalogue, generate
+from hardware.sim.calibration import learn_heft_model
+from hardware.sim.calibration import samples as calibration_samples
+from hardware.sim.mass import mass
 from hardware.sim.poses import look_at
 from hardware.sim.scene import Scene
 from hardware.sim.world import World
@@ -405,6 +415,8 @@ MATERIAL_FEATURES = {
     "reflectance, distance, angle (notes)": MaterialFeatures(contrast=False),
 }
 MATERIAL_SMOOTHING = ("mean", "product")
+SIZE = "size"                       # a material view's perceived box (m), beside its pixel features
+HEFT_ROW = "mean"                   # the smoothing of the default features that is fused with the heft
 OBJECT_STAGE_FEATURES = "reflectance, distance, angle, NIR contrast (default)"   # the stage needs contrast
 
 
@@ -426,8 +438,10 @@ def material_views(item, rng, n, d_range, seed, extraction=None) -> list:
         if obj is None:
             out.append(None)
             continue
-        out.append({k: pixel_features(frame.cloud, frame.nir, frame.integration_time, obj.tof_mask, f)
-                    for k, f in MATERIAL_FEATURES.items()})
+        view = {k: pixel_features(frame.cloud, frame.nir, frame.integration_time, obj.tof_mask, f)
+                for k, f in MATERIAL_FEATURES.items()}
+        view[SIZE] = tuple(float(v) for v in obj.size)
+        out.append(view)
     return out
 
 
@@ -444,7 +458,7 @@ def run_material(args, rng) -> dict:
     if cache and cache.exists():
         with open(cache, "rb") as f:
             stored = pickle.load(f)
-        if stored.get("key") == (_cache_key(args), tuple(MATERIAL_FEATURES)):
+        if stored.get("key") == (_cache_key(args), tuple(MATERIAL_FEATURES), SIZE):
             data = stored["data"]
     if data is None:
         data = {}
@@ -455,24 +469,46 @@ def run_material(args, rng) -> dict:
                              material_views(it.name, rng, n_test, (0.60, 0.80), args.seed * 1000 + 3000 + k))
         if cache:
             with open(cache, "wb") as f:
-                pickle.dump({"key": (_cache_key(args), tuple(MATERIAL_FEATURES)), "data": data}, f)
+                pickle.dump({"key": (_cache_key(args), tuple(MATERIAL_FEATURES), SIZE), "data": data}, f)
     folds = 5
     order = {m: [n for n, (mm, _, _) in data.items() if mm == m] for m in CLASSES}
     fold_of = {n: i % folds for m in CLASSES for i, n in enumerate(order[m])}
     out = {"items": len(items), "train_views": n_train, "test_views": n_test, "folds": folds,
-           "classes": list(CLASSES), "feature_sets": {}}
+           "classes": list(CLASSES), "weighing_sigma": args.weighing_sigma, "feature_sets": {}}
+    weighing = _Weighing(learn_heft_model(calibration_samples()), {it.name: mass(it) for it in items},
+                         args.weighing_sigma, np.random.default_rng([args.seed, 3]))
     for key, features in MATERIAL_FEATURES.items():
-        smoothings = MATERIAL_SMOOTHING + (("object",) if key == OBJECT_STAGE_FEATURES else ())
-        rows = _cross_validate(data, fold_of, folds, key, features, smoothings)
+        default = key == OBJECT_STAGE_FEATURES
+        smoothings = MATERIAL_SMOOTHING + (("object",) if default else ())
+        rows = _cross_validate(data, fold_of, folds, key, features, smoothings, weighing if default else None)
         for smoothing, row in rows.items():
-            label = "object stage" if smoothing == "object" else f"{smoothing} of posteriors"
+            label = {"object": "object stage", "heft": f"{HEFT_ROW} of posteriors, with the heft"}.get(
+                smoothing, f"{smoothing} of posteriors")
             out["feature_sets"][f"{key}, {label}"] = row
     return out
 
 
-def _cross_validate(data, fold_of, folds, key, features, smoothings) -> dict[str, dict]:
-    """Each smoothing's figures, every one from the same map of each fold (learned once per fold)."""
-    tallies = {s: _MaterialTally() for s in smoothings}
+@dataclass
+class _Weighing:
+    """A simulated weighing of each test item, and the heft model its evidence goes through."""
+
+    model: object               # perception.heft.HeftModel
+    masses: dict[str, float]    # item -> kg
+    sigma: float
+    rng: np.random.Generator
+
+    def fuse(self, item: str, result, size):
+        measured = max(0.0, self.masses[item] + float(self.rng.normal(0.0, self.sigma)))
+        posteriors = self.model.fuse(result.posteriors, measured, float(np.prod(size)), self.sigma)
+        material = max(posteriors, key=posteriors.get)
+        return dataclasses.replace(result, material=material, burnable=material in BURNABLE,
+                                   confidence=posteriors[material], posteriors=posteriors)
+
+
+def _cross_validate(data, fold_of, folds, key, features, smoothings, weighing=None) -> dict[str, dict]:
+    """Each smoothing's figures, every one from the same map of each fold (learned once per fold);
+    with ``weighing``, also the ``HEFT_ROW`` smoothing's results fused with the heft ("heft")."""
+    tallies = {s: _MaterialTally() for s in smoothings + (("heft",) if weighing else ())}
     for f in range(folds):
         train = [v[key].labelled(mat) for name, (mat, views, _) in data.items() if fold_of[name] != f
                  for v in views if v is not None]
@@ -483,8 +519,12 @@ def _cross_validate(data, fold_of, folds, key, features, smoothings) -> dict[str
             if fold_of[name] != f:
                 continue
             for v in test:
-                for smoothing, tally in tallies.items():
-                    tally.add(mat, None if v is None else mm.classify(v[key], smoothing=smoothing))
+                for smoothing in smoothings:
+                    tallies[smoothing].add(mat, None if v is None else mm.classify(v[key], smoothing=smoothing))
+                if weighing:
+                    result = None if v is None else mm.classify(v[key], smoothing=HEFT_ROW)
+                    tallies["heft"].add(mat, result if result is None or result.status != "ok"
+                                        else weighing.fuse(name, result, v[SIZE]))
     return {s: t.figures() for s, t in tallies.items()}
 
 
@@ -1039,6 +1079,8 @@ def main(argv=None) -> int:
     ap.add_argument("--views-cache", type=Path, help="keep the rendered views of the objects (this "
                     "file) and material (FILE_material.pkl) experiments, reuse them on the next run "
                     "with the same seed and mode")
+    ap.add_argument("--weighing-sigma", type=float, default=0.003, metavar="KG",
+                    help="noise of the simulated weighing in the material experiment's heft row (default 3 g)")
     ap.add_argument("--codebook-images", type=int, default=None,
                     help="object-free images the codebook is learned from (default 10, quick 5)")
     ap.add_argument("--report", type=Path, metavar="JSON",

@@ -21,7 +21,7 @@ Schema (version 1)::
     models(name TEXT PRIMARY KEY, kind TEXT, data BLOB, meta TEXT, updated REAL)
                                                     data is an .npz archive
                                                     (no pickles); names are
-                                                    "codebook", "material",
+                                                    "codebook", "material", "heft",
                                                     "table/<table>", "layout/<table>"
 
 One ``Database`` may be used from several threads (calls are serialised);
@@ -343,6 +343,16 @@ class Database:
 
     def set_material_map(self, material_map) -> None:
         self.save_model("material", "material_map", *material_map.to_arrays())
+
+    def heft_model(self):
+        """The stored heft model (material from weight for size), or None."""
+        from perception.heft import HeftModel
+
+        model = self.load_model("heft")
+        return None if model is None else HeftModel.from_arrays(*model)
+
+    def set_heft_model(self, heft_model) -> None:
+        self.save_model("heft", "heft_model", *heft_model.to_arrays())
 
     def table_model(self, table: str):
         """The GMM of table ``table``, or None."""

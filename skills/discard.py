@@ -5,7 +5,12 @@ Burnable rubbish (paper, wood, fabric: ``burnable`` on its
 the rest to the unburnable one. First the head looks at it: a close look
 that recognises it as a known object (a distant view may not) keeps it on
 the table, and the skill fails saying so. The skill grasps it (driving to the side
-facing it when needed), stows the arm with it, drives to the bin, holds
+facing it when needed), stows the arm with it and weighs it there
+(``weigh``: the servos' currents against the empty hand's at the same pose,
+:mod:`skills.services.weighing`); the weight for the object's size is
+evidence of its material beside the NIR reading (glazed ceramic reflects
+NIR like paper, but weighs ten times as much: :mod:`perception.heft`), and
+the bin is the likelier one after both. Then it drives to the bin, holds
 it over the bin's opening with its lowest point ``clearance`` above the
 rim and opens the gripper there, at rest: a drop within the opening, not
 a throw. Then it stows the arm and drives back to the table side it came
@@ -18,8 +23,11 @@ import numpy as np
 
 from executive import Status
 from skills._worker import WorkerSkill
+from perception.material import BURNABLE
+from skills.services import weighing
 from skills.services.manipulation import CLOSE_FORCE, confirm_rubbish, drop, fetch
 from skills.services.motion import MotionError
+from skills.services.perception import PerceptionError
 from skills.types import SceneObject, TableEstimate
 
 
@@ -36,6 +44,8 @@ class Discard(WorkerSkill):
         known_confidence: float = 0.2
         """A close look that recognises the object as known with at least this confidence keeps it
         on the table (the skill fails); 1.0: never look."""
+        weigh: bool = True
+        """Weigh the object in the hand and let its weight for its size correct the NIR's bin."""
 
     inputs = {"object": SceneObject, "table": TableEstimate, "objects": list[SceneObject]}
     outputs = {"bin": str}
@@ -60,6 +70,8 @@ class Discard(WorkerSkill):
         with m.lock:
             m.set_scene(self.table, self.objects)
             here = nav.here()
+            if self.params.weigh:
+                weighing.ensure_tare(m, token)
             if self.params.known_confidence < 1.0:
                 confirm_rubbish(m, self.service("perception"), obj, self.table, token,
                                 min_confidence=self.params.known_confidence)
@@ -68,12 +80,20 @@ class Discard(WorkerSkill):
             side = nav.here()
             moved = bool(np.hypot(*(side[:2] - here[:2])) > 0.05)
             m.move_named("stow", token)
+            if self.params.weigh:
+                weighed = self._weighed(m, obj, kind, token)
+                if weighed in bins:
+                    kind = weighed
+                else:
+                    self.event(f"no {weighed} bin was taught: {name} goes into the {kind} one, as NIR said")
             nav.go(nav.bin_goals(kind), token, self.progress)
             m.set_scene(self.table, self.objects)
             b = bins[kind]
             rim = m.base_T_map() @ np.array([b.position[0], b.position[1], b.height, 1.0])
             drop(m, gripper, held, rim[:3], token, clearance=self.params.clearance)
             self.event(f"{name} dropped into the {kind} bin")
+            if self.params.weigh:
+                weighing.tare(m, token)          # the empty hand at stow: the next weighing's reference
             m.move_named("stow", token)
             if self.params.come_back:
                 # back to the side it took the object from (where it stood before, if that was nearer)
@@ -83,6 +103,25 @@ class Discard(WorkerSkill):
                 goals.sort(key=lambda g: float(np.hypot(*(g.pose[:2] - back[:2]))))
                 nav.go(goals, token, self.progress)
         return kind
+
+    def _weighed(self, m, obj: SceneObject, kind: str, token) -> str:
+        """The bin after weighing: the NIR posteriors times the weight's likelihood for the object's size."""
+        name = obj.label or obj.id
+        weight = weighing.weigh(m, token)
+        try:
+            posteriors = self.service("perception").heft(obj, weight.mass, weight.sigma)
+        except PerceptionError as exc:               # no NIR posteriors or no heft model: the NIR bin stands
+            self.event(f"{name} weighs {weight.mass * 1e3:.0f} g; not used ({exc})")
+            return kind
+        burnable = sum(p for c, p in posteriors.items() if c in BURNABLE)
+        weighed = "burnable" if burnable >= 0.5 else "unburnable"
+        material = max(posteriors, key=posteriors.get)
+        density = weight.mass / float(np.prod(obj.size))
+        self.event(f"{name} weighs {weight.mass * 1e3:.0f} +- {weight.sigma * 1e3:.0f} g ({density:.0f} kg/m^3): "
+                   f"{material}, {weighed}" + ("" if weighed == kind else f" (NIR said {kind})"),
+                   mass=round(weight.mass, 4), sigma=round(weight.sigma, 4),
+                   posteriors={c: round(p, 3) for c, p in posteriors.items()})
+        return weighed
 
     def done(self, kind: str) -> Status:
         self.write("bin", kind)

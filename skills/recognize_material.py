@@ -71,7 +71,8 @@ class RecognizeMaterial(Skill):
         burnable = sum(p for m, p in result.posteriors.items() if m in BURNABLE)
         sure = burnable if result.burnable else 1.0 - burnable
         found = dataclasses.replace(here, material=result.material, burnable=result.burnable,
-                                    material_confidence=float(sure))
+                                    material_confidence=float(sure),
+                                    material_posteriors={m: float(p) for m, p in result.posteriors.items()})
         self.write("object", found)
         self.event(f"{found.id}: {result.material} ({'burnable' if result.burnable else 'unburnable'}, "
                    f"{sure:.2f} sure)", posteriors={m: round(p, 3) for m, p in result.posteriors.items()},

@@ -83,6 +83,7 @@ class SceneObject:
     material: str | None = None
     burnable: bool | None = None
     material_confidence: float = 0.0
+    material_posteriors: dict[str, float] | None = None   # material -> probability, from the NIR reading
     target: tuple[float, float, float] | None = None
     in_place: bool | None = None
     color_box: tuple[int, int, int, int] | None = None

@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from perception.features import FeatureConfig, FeatureExtractor
+from perception.heft import HeftModel
 from perception.frame import Frame
 from perception.learning import material_samples
 from perception.material import MapLearning, MaterialFeatures, MaterialMap, PixelSamples
@@ -57,6 +58,7 @@ from perception.texture import Codebook
 
 from . import catalogue, shapes
 from .catalogue import Item
+from .mass import mass
 from .materials import MATERIAL_CLASSES, MATERIALS
 from .poses import look_at
 from .scene import ObjectPlacement, Scene
@@ -257,6 +259,18 @@ def learn_material_map(items: list[Item], views: int, seed: int = 0) -> tuple[Ma
     return MaterialMap.learn(pixels, MapLearning(), features=MaterialFeatures()), len(parts), len(pixels)
 
 
+def bounding_volume(item: Item) -> float:
+    """m^3 of the item's bounding box in its own frame: what perception's size measures of it."""
+    v = shapes.mesh(item.shape, item.dims).vertices
+    return float(np.prod(v.max(axis=0) - v.min(axis=0)))
+
+
+def learn_heft_model(items: list[Item]) -> HeftModel:
+    """Each class's apparent density (mass over bounding volume) from the samples' simulated masses."""
+    return HeftModel.learn([i.material for i in items], [mass(i) for i in items],
+                           [bounding_volume(i) for i in items])
+
+
 # ----------------------------------------------------------------------------- files
 
 def encode(model: str, arrays: dict[str, np.ndarray], meta: dict, quantise: tuple[str, ...] = ()) -> str:
@@ -284,7 +298,10 @@ def _provenance(**fields) -> dict:
     return {"generator": "hardware.sim.calibration", "generator_version": GENERATOR_VERSION, **fields}
 
 
-def generate(out: Path, *, quick: bool = False, only: tuple[str, ...] = ("codebook", "material"),
+MODELS = ("codebook", "material", "heft")
+
+
+def generate(out: Path, *, quick: bool = False, only: tuple[str, ...] = MODELS,
              seed: int = 0) -> list[Path]:
     """Render, learn and write the calibration files into ``out``; returns the paths written."""
     out.mkdir(parents=True, exist_ok=True)
@@ -321,6 +338,19 @@ def generate(out: Path, *, quick: bool = False, only: tuple[str, ...] = ("codebo
         written.append(path)
         print(f"material map: {pixels} pixels of {kept} views ({time.perf_counter() - t0:.0f} s) -> {path}",
               file=sys.stderr)
+    if "heft" in only:
+        heft = learn_heft_model(items)
+        arrays, meta = heft.to_arrays()
+        meta["provenance"] = _provenance(
+            samples={m: [i.name for i in items if i.material == m] for m in MATERIAL_CLASSES},
+            trained_on=("masses of the calibration samples (hardware.sim.mass: wall or bulk density of each "
+                        "material, the shape's walls or fill) over the volume of their bounding boxes"))
+        path = out / "heft.json"
+        path.write_text(encode("heft", arrays, meta), encoding="utf-8")
+        written.append(path)
+        print("heft model: " + ", ".join(f"{c} {np.exp(mu):.0f} kg/m^3 (x/ {np.exp(sd):.1f})" for c, mu, sd in
+                                         zip(heft.classes, heft.log_mean, heft.log_sigma)) + f" -> {path}",
+              file=sys.stderr)
     return written
 
 
@@ -328,13 +358,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hardware.sim.calibration", description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=OUT, help=f"folder to write to (default {OUT})")
     ap.add_argument("--quick", action="store_true", help="a few samples and images (for tests), not for shipping")
-    ap.add_argument("--only", default="codebook,material", help="comma-separated: codebook, material")
+    ap.add_argument("--only", default=",".join(MODELS), help=f"comma-separated: {', '.join(MODELS)}")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     only = tuple(s.strip() for s in args.only.split(",") if s.strip())
-    bad = [s for s in only if s not in ("codebook", "material")]
+    bad = [s for s in only if s not in MODELS]
     if bad:
-        ap.error(f"--only: unknown model(s) {', '.join(bad)}; choose from codebook, material")
+        ap.error(f"--only: unknown model(s) {', '.join(bad)}; choose from {', '.join(MODELS)}")
     generate(args.out, quick=args.quick, only=only, seed=args.seed)
     return 0
 

@@ -1,6 +1,6 @@
-"""The shipped calibration: the texture codebook and the NIR material map.
+"""The shipped calibration: the texture codebook, the NIR material map, the heft model.
 
-Two models must exist before the robot learns anything, and neither is
+Three models must exist before the robot learns anything, and none is
 learned on site:
 
 - ``codebook.json``: the 500-word dense-SIFT vocabulary the texture cue is
@@ -11,8 +11,10 @@ learned on site:
 - ``material.json``: the material map (per-pixel NIR SVM evaluated on a
   distance x angle x reflectance grid), learned from labelled material
   samples of the six classes.
+- ``heft.json``: the heft model (``perception.heft``): per material class,
+  how heavy its objects are for their size, from weighed samples.
 
-Both were produced once by ``hardware/sim/calibration.py``, which stands in
+All were produced once by ``hardware/sim/calibration.py``, which stands in
 for the factory's calibration rig by rendering calibration material with
 the simulator; each file's ``meta.provenance`` says what it was trained on.
 A robot never needs the simulator to read them: this module needs only
@@ -46,7 +48,8 @@ import numpy as np
 FORMAT = "tablebot-calibration"
 VERSION = 1
 DIRECTORY = Path(__file__).resolve().parent
-FILES = {"codebook": DIRECTORY / "codebook.json", "material": DIRECTORY / "material.json"}
+FILES = {"codebook": DIRECTORY / "codebook.json", "material": DIRECTORY / "material.json",
+         "heft": DIRECTORY / "heft.json"}
 
 
 class CalibrationError(Exception):
@@ -94,8 +97,16 @@ def material_map():
     return MaterialMap.from_arrays(arrays, meta)
 
 
+def heft_model():
+    """The shipped heft model (``perception.heft.HeftModel``)."""
+    from perception.heft import HeftModel
+
+    _, arrays, meta = _expect("heft")
+    return HeftModel.from_arrays(arrays, meta)
+
+
 def provenance(model: str) -> dict[str, Any]:
-    """What the shipped ``model`` ("codebook" or "material") was trained on."""
+    """What the shipped ``model`` ("codebook", "material" or "heft") was trained on."""
     return dict(_expect(model)[2].get("provenance", {}))
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from hardware.dynamixel import servomap
+from hardware.dynamixel import controltable, servomap
 from hardware.robots import urdf_path
 
 
@@ -41,6 +41,7 @@ class Body:
     arm: tuple[str, ...]                     # arm joints, in the servo map's group order
     velocity: np.ndarray                     # arm joint velocity limits (rad/s), servo map
     acceleration: np.ndarray                 # arm joint acceleration limits (rad/s^2), servo map
+    torque_per_amp: np.ndarray               # N m of output torque per A of the arm servos' current
     gripper_max_width: float                 # m between the fingers, fully open
     stowed_arm: tuple[float, float, float, float]  # plan-view box x0, x1, y0, y1 the stowed arm occupies
 
@@ -98,6 +99,7 @@ def body(robot: str = "tablebot") -> Body:
         arm=tuple(s.joint for s in arm),
         velocity=np.array([s.velocity_limit for s in arm]),
         acceleration=np.array([s.acceleration_limit for s in arm]),
+        torque_per_amp=np.full(len(arm), controltable.TORQUE_PER_AMP),   # every servo is an XM430-W350
         gripper_max_width=2.0 * finger.position_limits[1],
         stowed_arm=(float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])),
     )

@@ -42,7 +42,7 @@ log = logging.getLogger("tablebot.knowledge")
 
 KIND = "knowledge"
 # Names perception's own typed API stores models under; put() must not overwrite them.
-_RESERVED = ("codebook", "material")
+_RESERVED = ("codebook", "material", "heft")
 _RESERVED_PREFIXES = ("layout/",)
 
 
@@ -118,7 +118,7 @@ class Knowledge:
     # -- seeding ----------------------------------------------------------------------
 
     def _seed(self) -> None:
-        """Give a new database the shipped codebook and material map."""
+        """Give a new database the shipped codebook, material map and heft model."""
         if self.db.readonly:
             return
         if self.db.codebook is None and not any(o.views for o in self.db.objects()):
@@ -127,6 +127,9 @@ class Knowledge:
         if self.db.material_map() is None:
             self.db.set_material_map(calibration.material_map())
             log.info("%s: seeded with the shipped material map", self.path)
+        if self.db.heft_model() is None:
+            self.db.set_heft_model(calibration.heft_model())
+            log.info("%s: seeded with the shipped heft model", self.path)
 
 
 def _check_name(name: str) -> None:
@@ -134,7 +137,7 @@ def _check_name(name: str) -> None:
         raise ValueError(f"a knowledge name must be a non-empty string, got {name!r}")
     parts = name.split("/")
     if name in _RESERVED or name.startswith(_RESERVED_PREFIXES) or (parts[0] == "table" and len(parts) == 2):
-        raise ValueError(f"knowledge name {name!r} is perception's own (codebook, material, table/<name>, "
+        raise ValueError(f"knowledge name {name!r} is perception's own (codebook, material, heft, table/<name>, "
                          f"layout/<name>); store it through knowledge.db, or choose another name "
                          f"such as 'table/<name>/pose'")
 

@@ -102,6 +102,7 @@ class Perception:
         self._recognizer: Recognizer | None = None
         self._recognizer_key: tuple | None = None
         self._material_map = None
+        self._heft_model = None
         self._sightings: list[Sighting] = []
 
     # -- the sensor head --------------------------------------------------------------
@@ -350,6 +351,19 @@ class Perception:
             detail = _detail(obj, observation)
             return self._material_map.classify_object(frame.cloud, frame.nir, frame.integration_time,
                                                       detail.tof_mask)
+
+    def heft(self, obj: SceneObject, mass: float, mass_sigma: float) -> dict[str, float]:
+        """``obj``'s material posteriors updated by its weight for its perceived size (perception.heft)."""
+        if not obj.material_posteriors:
+            raise PerceptionError(f"{obj.id} has no material reading to weigh against: recognise its material first")
+        with self._lock:
+            if self._heft_model is None:
+                self._heft_model = self.db.heft_model()
+                if self._heft_model is None:
+                    raise PerceptionError(f"{self.db.path} holds no heft model; it is seeded from the "
+                                          f"shipped calibration: reinstall tablebot or use a new database")
+            volume = float(np.prod(obj.size))
+            return self._heft_model.fuse(dict(obj.material_posteriors), max(mass, 0.0), volume, mass_sigma)
 
     def locate(self, observation: Observation, obj: SceneObject, table: str,
                within: float | None = None) -> SceneObject | None:

@@ -6,6 +6,7 @@ The world's truth says which bin each item ended in and how much of a spill is l
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -13,6 +14,7 @@ from motion_stage import (bins_in_table_frame, debris_left, debris_regions, fail
                           scene_objects, stowed, table_estimate, truth_object, work_on, world)
 from hardware.sim import catalogue
 from hardware.sim.grade import _yaw_error
+from hardware.sim.mass import mass
 from skills.robots.sim import lockstep
 
 SEED = 5
@@ -48,14 +50,19 @@ def test_vacuum_regions_takes_up_the_debris(robot):
     assert not robot.vacuum.suction()
 
 
-@pytest.mark.parametrize("name, kind", [
-    ("flyer_ball", "burnable"),                                     # paper
-    ("brown_cup", "unburnable"),                                    # ceramic
+PAPER = {"wood": 0.05, "fabric": 0.1, "paper": 0.75, "plastic": 0.05, "can": 0.0, "ceramic": 0.05}
+MISREAD = {"wood": 0.02, "fabric": 0.1, "paper": 0.55, "plastic": 0.02, "can": 0.01, "ceramic": 0.3}   # burnable 0.67
+
+
+@pytest.mark.parametrize("name, kind, nir", [
+    ("flyer_ball", "burnable", PAPER),                              # paper, read as paper
+    ("brown_cup", "unburnable", MISREAD),                           # ceramic, which NIR took for paper
 ])
-def test_discard_drops_rubbish_into_the_bin_of_its_material(robot, name, kind):
-    """The item ends in the bin that accepts its material; the robot comes back to the table, arm stowed."""
+def test_discard_drops_rubbish_into_the_bin_of_its_material(robot, name, kind, nir):
+    """The item ends in the bin that accepts its material, also when NIR misread it: in the hand it weighs
+    what its material of its size does (the event gives the weight); the robot comes back, arm stowed."""
     bb = work_on(robot, name)
-    assert bb["object"].burnable is (kind == "burnable")
+    bb["object"] = replace(bb["object"], material="paper", burnable=True, material_posteriors=nir)
     before = world(robot).base.pose.copy()
     outcome, bb, entries = run(robot, "  discard\n", blackboard=bb)
     assert outcome.result == "success", failures(entries)
@@ -63,6 +70,10 @@ def test_discard_drops_rubbish_into_the_bin_of_its_material(robot, name, kind):
     item = truth_object(robot, name)
     accepts = {b["name"]: b["accepts"] for b in robot.sim.truth()["bins"]}
     assert item.bin is not None and accepts[item.bin] == kind, item
+    (weighed,) = [e for e in entries if e["kind"] == "event" and " weighs " in e["message"]]
+    truth = mass(catalogue.item(item.item))
+    assert abs(weighed["data"]["mass"] - truth) < max(0.1 * truth, 0.004), (weighed, truth)
+    assert ("(NIR said burnable)" in weighed["message"]) is (kind == "unburnable")
     assert robot.sim.truth()["held"] is None
     # back at the table, facing it: the side it left from, or (when that side's plan fails and navigation
     # takes the next goal, as it may) another side

@@ -59,6 +59,7 @@ def test_a_new_database_is_seeded_with_the_shipped_calibration(tmp_path):
     assert np.array_equal(k.db.codebook.words, calibration.codebook().words)
     mm = k.db.material_map()
     assert mm.classes == CLASSES and np.array_equal(mm.posterior, calibration.material_map().posterior)
+    assert np.array_equal(k.db.heft_model().log_mean, calibration.heft_model().log_mean)
 
 
 def test_a_database_with_views_keeps_its_own_codebook(tmp_path):
@@ -98,8 +99,13 @@ def test_the_shipped_calibration_is_what_perception_expects():
     centres_a = np.degrees((mm.angle_edges[:-1] + mm.angle_edges[1:]) / 2)
     working = mm.learned[np.ix_((centres_d > 0.6) & (centres_d < 1.7), (centres_a > 15) & (centres_a < 45))]
     assert working.all()
-    for model in ("codebook", "material"):
+    for model in ("codebook", "material", "heft"):
         assert "calibration sample" in calibration.provenance(model)["trained_on"]
+    heft = calibration.heft_model()
+    assert set(heft.classes) == set(CLASSES)
+    # ceramic is the heavy one for its size, paper the light one (the reason the heft is weighed at all)
+    density = dict(zip(heft.classes, np.exp(heft.log_mean)))
+    assert density["ceramic"] > 5 * density["paper"] and density["ceramic"] > 2 * density["fabric"]
 
 
 def test_a_damaged_calibration_file_says_what_to_do(tmp_path):
