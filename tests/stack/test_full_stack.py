@@ -18,9 +18,15 @@ import pytest
 
 from stack_helpers import between_the_fingers, processes_mentioning, smooth_trajectory
 from hardware.clients import CommandRefused
+from hardware.dynamixel import controltable as ct
+from hardware.robots import urdf_path
+from hardware.sim import catalogue
+from hardware.sim.mass import mass
 from hardware.sim.kinematics import robot_model
 from hardware.sim.poses import inverse, se2
 from hardware.sim.stage import StageError
+from planning.arm import RobotModel
+from planning.arm.statics import weigh
 from skills.robots.sim import ProfileError, ServeProcess, free_endpoint, full_stack
 from skills.services import NAMES
 
@@ -81,6 +87,14 @@ def test_the_whole_stack_moves_grasps_sees_and_is_staged_then_closes_without_a_t
         assert eventually(services.gripper.holding), "the gripper never reported holding"
         assert services.gripper.width() == pytest.approx(0.066, abs=0.003)          # the can's diameter
         assert stage.truth()["held"] == "grape_can"
+        # its weight, in the arm servos' currents: the node's effort, over Zenoh, weighs the can
+        efforts = []
+        for _ in range(40):
+            efforts.append(arm.state().effort)
+            time.sleep(0.01)
+        model = RobotModel(urdf_path(), arm.joint_names)
+        w = weigh(model, arm.state().position, "gripper_tcp", np.mean(efforts, axis=0) * ct.TORQUE_PER_AMP)
+        assert w.mass == pytest.approx(mass(catalogue.item("grape_can")), rel=0.15)
         services.gripper.open().wait(3.0)
         assert eventually(lambda: stage.truth()["held"] is None), "opening the gripper never let go"
 
