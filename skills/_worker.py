@@ -2,7 +2,8 @@
 
 A skill of this kind implements ``work(token)``, which runs in a worker
 thread (``Skill.spawn``) and either returns (success: ``done(result)`` is
-called on the tick thread, where outputs are written) or raises. The
+called on the tick thread, where outputs are written) or raises
+(``failed(error)`` is called there first, for outputs that still hold). The
 errors that mean "this did not work, and here is why" (planning, driving,
 localisation, a slip) become ``fail(reason)`` with the message as the
 reason (for good when the error is ``final``: a retry would repeat it);
@@ -45,5 +46,10 @@ class WorkerSkill(Skill):
         try:
             result = self.job.result()
         except EXPECTED as error:
+            self.failed(error)
             return self.fail(str(error), final=getattr(error, "final", False))
         return self.done(result)
+
+    def failed(self, error: Exception) -> None:
+        """On the tick thread after ``work`` raised one of the expected errors: write what still holds
+        (where an object was left, say) before the node fails; nothing by default."""

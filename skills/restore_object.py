@@ -10,10 +10,13 @@ it down there, back off and stow the arm. When it cannot be put at its
 place (the place is taken, out of reach from every side) it is put back
 where it was taken from, or failing that on the nearest free spot of the
 table (never kept in the gripper), and the skill fails saying why.
+``object`` gets the object where it was left: at its place, or where it
+was set down instead (a tree may try again once the others have moved).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from executive import Status
@@ -50,12 +53,14 @@ class RestoreObject(WorkerSkill):
         """Squeeze force of the gripper, newtons."""
 
     inputs = {"object": SceneObject, "table": TableEstimate, "objects": list[SceneObject]}
+    outputs = {"object": SceneObject}
     services = ("arm", "gripper", "head", "camera", "base", "clock", "motion", "navigation", "localisation",
                 "perception", "knowledge")
     halt_timeout = 5.0
 
     def start(self) -> None:
         self.obj, self.table, self.objects = self.read("object"), self.read("table"), self.read("objects")
+        self.left: SceneObject | None = None          # where the object was set down, if not at its place
         super().start()
 
     def work(self, token) -> str:
@@ -96,10 +101,19 @@ class RestoreObject(WorkerSkill):
         except MotionError as error:
             raise MotionError(f"still holding {seen.label or seen.id}: it could be put down nowhere on the table "
                               f"({error}); take it from the gripper", final=True)
+        self.left = dataclasses.replace(self.obj, position=(float(where[0]), float(where[1])), yaw=float(where[2]),
+                                        in_place=False)
         if where == back:
             return "back where it was"
         self.event(f"{seen.label or seen.id} could not be put back; set down on a free spot", at=list(where))
         return f"down at ({where[0]:+.2f}, {where[1]:+.2f}), a free spot"
 
+    def failed(self, error: Exception) -> None:
+        if self.left is not None:
+            self.write("object", self.left)
+
     def done(self, result) -> Status:
+        if result == "restored":
+            x, y, yaw = self.obj.target
+            self.write("object", dataclasses.replace(self.obj, position=(x, y), yaw=yaw, in_place=True))
         return Status.SUCCESS

@@ -4,7 +4,8 @@ doc: >
   Tidy what one view of the table shows: drive back to where the table is
   looked at from, turn the head to the view, observe, find the table, detect
   and recognise the objects, throw the rubbish away, vacuum the debris, put
-  the known objects back. The objects are handled in two passes so that the
+  the known objects back (one that could not go is tried once more after the
+  others). The objects are handled in two passes so that the
   rubbish is gone before a known object needs the place it stands on, and an
   object this view shows only in part (cut by the image border: its place,
   size and label are not to be trusted) is left to a view that shows it; the
@@ -26,6 +27,7 @@ blackboard:
   observations: {type: "list[Observation]", default: []}
   table_seen: TableEstimate
   objects: "list[SceneObject]"
+  unplaced: {type: "list[SceneObject]", default: [], doc: "known objects whose restore failed, where they were left"}
   present: {type: "list[SceneObject]", doc: "the objects on the table when the debris is looked for (detected, not recognised)"}
   object: SceneObject
   debris: "list[DebrisRegion]"
@@ -97,6 +99,10 @@ root:
                         attempts: 2
                         child: {vacuum_regions: {table: $table_seen, objects: $present}}
 
+    # Known objects back to their places. One whose place is taken (by another that is out of
+    # place too), or that cannot be reached past a neighbour, is tried once more after the
+    # others have moved: restore_object leaves it where it set it down in `object`.
+    - set: {key: unplaced, value: []}
     - for_each:
         name: known_objects
         items: objects
@@ -110,3 +116,18 @@ root:
                 tree: restore_known
                 params: {attempts: "${grasp_attempts}"}
                 remap: {object: $object, objects: $objects, table_seen: $table_seen}
+            - sequence:
+                name: try_later
+                children:
+                  - set: {key: unplaced, expr: "unplaced + [object]"}
+                  - fail
+    - for_each:
+        name: known_objects_again
+        items: unplaced
+        item: object
+        on_failure: continue
+        child:
+          subtree:
+            tree: restore_known
+            params: {attempts: "${grasp_attempts}"}
+            remap: {object: $object, objects: $objects, table_seen: $table_seen}

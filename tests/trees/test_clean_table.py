@@ -15,7 +15,8 @@ from py_trees.common import Status
 
 from skills.types import DebrisRegion
 from tree_mocks import (DETECT_DEBRIS, DETECT_OBJECTS, DISCARD, DOCKED, LOCALISE, LOOK_CLOSER_DRIVE,
-                        RECOGNIZE_MATERIAL, RECOGNIZE_OBJECTS, RELOCALISE, RELOCALISED, RESTORE, SEARCH_WIDER, SIDE,
+                        RECOGNIZE_MATERIAL, RECOGNIZE_OBJECTS, RELOCALISE, RELOCALISED, RESTORE, RESTORE_AGAIN,
+                        SEARCH_WIDER, SIDE,
                         SIDE_DRIVE, SIDE_STOW, TABLE, VACUUM, VERIFY, VIEWPOINT, Scene, computed, detected, known,
                         load, rubbish, unsure)
 
@@ -220,6 +221,17 @@ def test_a_slipping_pick_is_retried_up_to_grasp_attempts_then_given_up_and_the_o
     assert run.status is Status.FAILURE  # the bowl and the paper are still there
 
 
+def test_an_object_whose_place_is_taken_is_tried_again_after_the_others_have_moved(run_tree):
+    """The cup's place is taken by the box, out of place too: the cup is left, the box goes to its own
+    place, then the cup, tried again, goes to its place; the table is tidy after one round."""
+    box_on_cup_place = known("obj7", "white_box", (0.3, 0.21), (-0.4, -0.2, 0.5))
+    scene = Scene([[cup(), box_on_cup_place]], HEADS[:1])
+    run = clean(run_tree, scene, max_rounds=1)
+    assert ids(run, RESTORE) == ["obj1", "obj7"] and ids(run, RESTORE_AGAIN) == ["obj1"]
+    assert run.status is Status.SUCCESS
+    assert scene.get("obj1").position == (0.3, 0.2) and scene.get("obj7").position == (-0.4, -0.2)
+
+
 def test_a_pick_that_fails_for_good_is_not_retried_and_the_others_are_handled(run_tree):
     """A pick no pose reaches (the skill fails for good) is tried once, not grasp_attempts times; a slip
     is still retried; the objects after them are discarded or restored."""
@@ -297,13 +309,14 @@ def test_a_table_seen_off_its_place_makes_the_robot_relocalise_and_look_again(ru
 
 
 def test_a_table_not_tidy_after_a_round_is_tidied_again(run_tree):
-    """verify_tidy fails (the cup slipped every time): a second round looks again and restores what is left."""
-    run = clean(run_tree, Scene([[cup(), plate()]], HEADS[:1], slips=Counter(obj1=3)))
+    """verify_tidy fails (the cup slipped every time, in the known pass and when tried again): a second
+    round looks again and restores what is left."""
+    run = clean(run_tree, Scene([[cup(), plate()]], HEADS[:1], slips=Counter(obj1=6)))
     assert run.status is Status.SUCCESS
     assert run.blackboard["round"] == 2 and logs(run, "info")[1:] == ["round 1", "round 2"]
     assert run.mock(VERIFY).starts == 2
     assert run.mock(VIEW_DETECT).starts == 2
-    assert ids(run, RESTORE) == ["obj1"] * 4
+    assert ids(run, RESTORE) == ["obj1"] * 4 and ids(run, RESTORE_AGAIN) == ["obj1"] * 3
 
 
 def test_still_not_tidy_after_max_rounds_fails_naming_the_bound(run_tree):

@@ -55,7 +55,8 @@ DETECT_OBJECTS = "**/detect_objects"
 RECOGNIZE_OBJECTS = "**/recognize_objects"
 RECOGNIZE_MATERIAL = "**/recognize_material"
 DISCARD = "**/discard"
-RESTORE = "**/restore_object"
+RESTORE = "**/known_objects/**/restore_object"          # the known pass
+RESTORE_AGAIN = "**/known_objects_again/**/restore_object"   # its second try at what failed
 DETECT_DEBRIS = "**/detect_debris"
 VACUUM = "**/vacuum_regions"
 VERIFY = "**/verify_tidy"
@@ -216,6 +217,9 @@ class Scene:
             return "final"
         if self.slipped(obj):
             return "failure"
+        if any(o.id != obj.id and np.hypot(o.position[0] - obj.target[0], o.position[1] - obj.target[1]) < 0.05
+               for view in self.views for o in view):
+            return "final"                        # its place is taken: put back where it was
         objects, i = self.find(obj.id)
         objects[i] = dataclasses.replace(objects[i], position=obj.target[:2], yaw=obj.target[2], in_place=True)
         return "success"
@@ -255,6 +259,7 @@ class Scene:
             RECOGNIZE_MATERIAL: computed(self.recognize_material),
             DISCARD: computed(self.discard),
             RESTORE: self.restore_object,
+            RESTORE_AGAIN: self.restore_object,
             DETECT_DEBRIS: computed(self.detect_debris),
             VACUUM: self.vacuum_regions,
             VERIFY: computed(self.verify_tidy),

@@ -135,11 +135,12 @@ def test_restore_object_puts_a_moved_box_back(robot):
     robot.sim.move("blue_block", at=(-0.30, -0.28), yaw=-0.5, table="table")
     bb = work_on(robot, "blue_block", SEED)
     target = bb["object"].target
-    outcome, _, entries = run(robot, "  restore_object\n", blackboard=bb)
+    outcome, after, entries = run(robot, "  restore_object\n", blackboard=bb)
     assert outcome.result == "success", failures(entries)
     gap, turn = pose_error(robot, "blue_block", target)
     assert gap < 0.03 and folded(turn, 90.0) < 15.0, (gap, turn)
     assert stowed(robot)
+    assert (*after["object"].position, after["object"].yaw) == target and after["object"].in_place is True
 
 
 def test_restore_object_leaves_an_object_in_its_place(robot):
@@ -153,16 +154,19 @@ def test_restore_object_leaves_an_object_in_its_place(robot):
 
 def test_restore_object_whose_place_cannot_be_reached_puts_it_back_and_says_why(robot):
     """A memorised place 0.5 m beyond the table's edge: the cube goes back where it was taken from,
-    the skill fails for good naming the place, and the robot holds nothing."""
+    the skill fails for good naming the place, and the robot holds nothing; ``object`` says where it is."""
     robot.sim.move("blue_block", at=(-0.30, -0.20), yaw=0.2, table="table")
     bb = work_on(robot, "blue_block", SEED)
     bb["object"] = dataclasses.replace(bb["object"], target=(0.0, 0.9, 0.0), in_place=False)
-    outcome, _, entries = run(robot, "  restore_object\n", blackboard=bb)
+    outcome, after, entries = run(robot, "  restore_object\n", blackboard=bb)
     assert outcome.result == "failure"
     reason = failures(entries)[-1]
     assert "could not be put at its place and was put back where it was" in reason, reason
     gap, _ = pose_error(robot, "blue_block", (-0.30, -0.20, 0.2))
     assert gap < 0.03 and robot.sim.truth()["held"] is None and stowed(robot)
+    left = after["object"]
+    assert left.id == bb["object"].id and left.target == (0.0, 0.9, 0.0) and left.in_place is False
+    assert np.hypot(left.position[0] + 0.30, left.position[1] + 0.20) < 0.03
 
 
 def test_free_spots_keep_clear_of_objects_and_edges_nearest_first():
