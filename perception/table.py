@@ -19,7 +19,7 @@ now.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -67,6 +67,17 @@ class Table:
         idx = ij[ok].astype(np.int64)
         out[ok] = grid[idx[:, 1], idx[:, 0]]
         return out
+
+    def extended(self, size: tuple[float, float], margin: float) -> "Table":
+        """This top with its extent grown to cover a known rectangle of ``size`` about the frame's origin,
+        ``margin`` in from its edges: the top the robot memorised is there where the TOF camera
+        returns nothing (a dark top, far away), and the colour camera still sees it."""
+        hx, hy = size[0] / 2 - margin, size[1] / 2 - margin
+        if hx <= 0 or hy <= 0:
+            return self
+        rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+        hull = cv2.convexHull(np.vstack([self.polygon, rect]).astype(np.float32))[:, 0].astype(np.float64)
+        return replace(self, polygon=hull, _rasters={})
 
     def yaw_of(self, world_yaw: float) -> float:
         """A world-frame heading about z expressed as a table-frame yaw."""

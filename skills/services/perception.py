@@ -77,6 +77,8 @@ class Settings:
     position_tolerance: float = 0.03             # m: a known object within this of its place is in place
     yaw_tolerance: float = math.radians(15.0)    # and within this of its yaw (modulo its symmetry)
     debris_tolerance: float = 5e-4               # m^2 of debris a tidy table may keep
+    debris_extent_margin: float | None = 0.03    # m: debris is looked for on the memorised top this far in from
+                                                 # its edges, where the TOF sees none of it too (None: the seen top)
     association: float = 0.05                    # m: views of one object, seen from several places
     height_tolerance: float = 0.015              # m: an object this much taller or shorter is another one
     recall_confidence: float = 0.3               # known sightings at least this sure are remembered...
@@ -410,7 +412,10 @@ class Perception:
             model = self.table_model(table.name)
             frame = self.frame(observation)
             details = [_detail(o, observation) for o in objects]
-            regions = model.detect(frame.cloud, _table(table), frame.registration, frame.color, frame.nir,
+            top = _table(table)
+            if self.settings.debris_extent_margin is not None:
+                top = top.extended(table.size, self.settings.debris_extent_margin)
+            regions = model.detect(frame.cloud, top, frame.registration, frame.color, frame.nir,
                                    frame.integration_time, details)
             return [DebrisRegion(f"debris{k + 1}", tuple(float(v) for v in r.table_box), float(r.area),
                                  tuple(int(v) for v in r.color_box)) for k, r in enumerate(regions)]

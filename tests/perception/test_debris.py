@@ -1,5 +1,7 @@
 """The table GMM flags what is not table: a dark spot, and a same-coloured one by NIR."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import synthetic_frames as sf
@@ -150,3 +152,35 @@ def test_growth_into_the_object_margin_follows_dirty_pixels_only_and_only_so_far
 def test_params_name_the_bad_join_rule():
     with pytest.raises(ValueError, match="join_by"):
         TableModelParams(join_by="grid")
+
+
+def _far_part_unseen(frame, beyond: float):
+    """``frame`` as a TOF camera that gets no light back from the top beyond x = ``beyond`` (a dark,
+    distant top): those pixels invalid; the colour camera still sees all of it."""
+    far = frame.cloud.valid & (frame.cloud.world[..., 0] > beyond)
+    depth, nir = frame.depth.copy(), frame.nir.copy()
+    depth[far], nir[far] = np.nan, np.nan
+    return dataclasses.replace(frame, depth=depth, nir=nir, _cloud=None, _registration=None)
+
+
+def test_a_spill_where_the_tof_sees_no_top_is_found_on_the_memorised_extent(model):
+    """The top's far 25 cm return no TOF light: the visible top ends short of a dark spill there, which only
+    the top's known extent (its memorised size, 3 cm in from the edges) lets the colour camera's pixels count."""
+    frame = _far_part_unseen(_scene(_spot((1.45, -0.1), (0.25, 0.18, 0.1), 0.25), seed=5), beyond=1.35)
+    memorised = np.eye(4)
+    memorised[:3, 3] = (1.0, 0.0, 0.72)                                  # the top's centre, x along its length
+    table = detect_table(frame.cloud, reference=memorised)
+    objects = extract_objects(frame.cloud, table, frame.registration)
+    assert table.polygon[:, 0].max() < 0.36                             # the visible top ends at x = 1.35
+
+    def detect(top):
+        return model.detect(frame.cloud, top, frame.registration, frame.color, frame.nir, frame.integration_time,
+                            objects)
+
+    assert detect(table) == []
+    (found,) = detect(table.extended((1.2, 0.8), 0.03))
+    assert _iou(found.table_box, (0.425, -0.125, 0.475, -0.075)) > 0.5
+    clean = _far_part_unseen(_scene(seed=6), beyond=1.35)                # and the clean top's far part is clean
+    top = detect_table(clean.cloud, reference=memorised).extended((1.2, 0.8), 0.03)
+    assert model.detect(clean.cloud, top, clean.registration, clean.color, clean.nir, clean.integration_time,
+                        extract_objects(clean.cloud, top, clean.registration)) == []
