@@ -122,7 +122,7 @@ class Motion:
         self._signature: tuple | None = None
         self.placed: dict[str, Placed] = {}
         self.held: str | None = None
-        self.tare = None                  # skills.services.weighing.Tare: the empty hand's currents at stow
+        self.tare = None                  # skills.services.weighing.Reading: the empty hand's, at stow
         self._scene_pose: Pose2D | None = None
 
     # ------------------------------------------------------------------ state

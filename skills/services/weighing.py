@@ -31,7 +31,9 @@ TARE_AGE = 600.0      # s: an older tare is read again (currents drift as the se
 
 
 @dataclass(frozen=True)
-class Tare:
+class Reading:
+    """The arm's joint torques at rest, averaged: with the hand empty, a tare."""
+
     q: np.ndarray
     torques: np.ndarray       # N m, the arm's joints
     spread: np.ndarray        # N m, standard error of each mean
@@ -45,7 +47,7 @@ class Weight:
     residual: float           # N m the point-mass model leaves unexplained
 
 
-def _read(m: Motion, token) -> Tare:
+def _read(m: Motion, token) -> Reading:
     m.clock.sleep(SETTLE)
     samples = []
     end = m.clock.now() + WINDOW
@@ -55,10 +57,10 @@ def _read(m: Motion, token) -> Tare:
         m.clock.sleep(PERIOD)
     amps = np.array(samples)
     k = m.body.torque_per_amp
-    return Tare(m.q(), amps.mean(axis=0) * k, amps.std(axis=0) * k / np.sqrt(len(amps)), m.clock.now())
+    return Reading(m.q(), amps.mean(axis=0) * k, amps.std(axis=0) * k / np.sqrt(len(amps)), m.clock.now())
 
 
-def tare(m: Motion, token) -> Tare:
+def tare(m: Motion, token) -> Reading:
     """Read the empty hand's currents at the stowed pose (the arm moves there first)."""
     if m.held is not None:
         raise MotionError(f"cannot tare the arm while holding {m.held}")
