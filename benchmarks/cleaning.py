@@ -176,7 +176,8 @@ def main(argv=None) -> int:
           f"wall / robot {s['wall_per_robot']} (goal <= 0.2)")
     if s["weighings"]:
         print(f"  weighings {s['weighings']}: error mean {s['weighing_error_mean'] * 1e3:.1f} g, max "
-              f"{s['weighing_error_max'] * 1e3:.1f} g; the weight changed the NIR's bin {s['weighings_changing_the_bin']} times")
+              f"{s['weighing_error_max'] * 1e3:.1f} g; the weight changed the NIR's bin "
+              f"{s['weighings_changing_the_bin']} times")
     if args.json:
         args.json.write_text(json.dumps({"robot": args.robot, "seed": args.seed, "rounds": args.rounds,
                                          "summary": s, "episodes": episodes}, indent=1))
