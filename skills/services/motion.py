@@ -10,8 +10,10 @@ it from ``list[SceneObject]`` (cylinders or boxes, named ``obj:<id>``) and
 the taught bins from the knowledge store (open boxes, so things can go
 into them), all moved from the map frame into the base frame through the
 localised base pose. Objects this service has moved since the list was
-made (placed elsewhere, thrown away) are where it put them, until a new
-list arrives.
+made (placed elsewhere, thrown away) are where it put them, remembered
+per list: a tree that works from one observation's list, looks again in
+between (another list) and comes back to the first still finds the rubbish
+it threw away gone, not standing where it was first seen.
 
 Motions are planned (IK, RRT-Connect, Cartesian segments for straight
 approaches), timed by TOPP-RA within the servo map's velocity and
@@ -46,6 +48,7 @@ SPEED = 0.8                 # fraction of the servo map's velocity and accelerat
 TOOL = "gripper_tcp"
 NOZZLE = "vacuum_nozzle"
 POLL = 0.02                 # s between two looks at a running motion
+PLACED_LISTS = 16           # object lists whose moves set_scene remembers (a round uses a few per view)
 HEAD = ("head_pan_joint", "head_tilt_joint")
 FINGER = "gripper_finger_joint"
 
@@ -120,7 +123,8 @@ class Motion:
         self.table: TableEstimate | None = None
         self._objects: dict[str, SceneObject] = {}
         self._signature: tuple | None = None
-        self.placed: dict[str, Placed] = {}
+        self._placed_by_list: dict[tuple, dict[str, Placed]] = {}
+        self.placed: dict[str, Placed] = {}           # the current list's (set_scene)
         self.held: str | None = None
         self.tare = None                  # skills.services.weighing.Reading: the empty hand's, at stow
         self._scene_pose: Pose2D | None = None
@@ -168,7 +172,11 @@ class Motion:
             objects = list(objects or [])
             signature = tuple((o.id, round(o.position[0], 4), round(o.position[1], 4)) for o in objects)
             if signature != self._signature:
-                self.placed.clear()         # a new observation: it knows where things are now
+                # a new list knows where things are now; one seen before keeps what was done since
+                self.placed = self._placed_by_list.pop(signature, {})
+                self._placed_by_list[signature] = self.placed
+                while len(self._placed_by_list) > PLACED_LISTS:
+                    self._placed_by_list.pop(next(iter(self._placed_by_list)))
                 self._signature = signature
             self.table = table
             self._objects = {o.id: o for o in objects}

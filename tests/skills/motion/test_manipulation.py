@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from motion_stage import (arm_at_rest, failures, halt_took, memorise_table, pose_error, run, stowed, table_estimate,
-                          work_on, world)
+from motion_stage import (arm_at_rest, failures, halt_took, memorise_table, pose_error, run, scene_objects, stowed,
+                          table_estimate, work_on, world)
 from skills.plan_and_move import PlanAndMove
 from skills.robots.sim import lockstep
 
@@ -250,3 +250,23 @@ def test_a_grasp_out_of_reach_from_every_side_fails_saying_where_it_tried(robot)
     assert f"cannot grasp object {bb['object'].id} from anywhere tried: from here:" in reason, reason
     assert "out of reach" in reason
     assert stowed(robot) and robot.sim.truth()["held"] is None
+
+
+def test_the_planning_world_still_knows_what_was_thrown_away_after_another_list(robot):
+    """set_scene with one observation's objects, one of them thrown away, then another observation's list (the
+    debris look), then the first again: the thrown object stays out of the world (it stood there as a phantom,
+    taking places of the known objects put back after the vacuuming), the others are back."""
+    from skills.services.motion import Placed, object_name
+
+    m, table = robot.motion, table_estimate(robot)
+    first = [dataclasses.replace(o, position=(o.position[0] + 1e-3, o.position[1])) for o in scene_objects(robot)]
+    other = [dataclasses.replace(o, id=f"again{k}") for k, o in enumerate(first)]
+    gone, kept = object_name(first[0]), object_name(first[1])
+    with m.lock:
+        m.set_scene(table, first)
+        m.placed[first[0].id] = Placed(None)
+        m.set_scene(table, other)
+        assert gone not in m.model.obstacles and object_name(other[0]) in m.model.obstacles
+        m.set_scene(table, first)
+        assert gone not in m.model.obstacles and kept in m.model.obstacles
+        m.set_scene(table, scene_objects(robot))
