@@ -344,28 +344,29 @@ class Perception:
     def material(self, observation: Observation, obj: SceneObject) -> MaterialResult:
         """The material of ``obj`` from the observation's NIR image (``obj`` must be from it)."""
         with self._lock:
-            if self._material_map is None:
-                self._material_map = self.db.material_map()
-                if self._material_map is None:
-                    raise PerceptionError(f"{self.db.path} holds no material map; it is seeded from the "
-                                          f"shipped calibration: reinstall tablebot or use a new database")
+            material_map = self._calibrated("_material_map", self.db.material_map, "material map")
             frame = self.frame(observation)
             detail = _detail(obj, observation)
-            return self._material_map.classify_object(frame.cloud, frame.nir, frame.integration_time,
-                                                      detail.tof_mask)
+            return material_map.classify_object(frame.cloud, frame.nir, frame.integration_time, detail.tof_mask)
 
     def heft(self, obj: SceneObject, mass: float, mass_sigma: float) -> dict[str, float]:
         """``obj``'s material posteriors updated by its weight for its perceived size (perception.heft)."""
         if not obj.material_posteriors:
             raise PerceptionError(f"{obj.id} has no material reading to weigh against: recognise its material first")
         with self._lock:
-            if self._heft_model is None:
-                self._heft_model = self.db.heft_model()
-                if self._heft_model is None:
-                    raise PerceptionError(f"{self.db.path} holds no heft model; it is seeded from the "
-                                          f"shipped calibration: reinstall tablebot or use a new database")
-            volume = float(np.prod(obj.size))
-            return self._heft_model.fuse(dict(obj.material_posteriors), max(mass, 0.0), volume, mass_sigma)
+            heft = self._calibrated("_heft_model", self.db.heft_model, "heft model")
+            return heft.fuse(dict(obj.material_posteriors), max(mass, 0.0), float(np.prod(obj.size)), mass_sigma)
+
+    def _calibrated(self, attribute: str, load, what: str):
+        """A model the database is seeded with from the shipped calibration, loaded once."""
+        model = getattr(self, attribute)
+        if model is None:
+            model = load()
+            if model is None:
+                raise PerceptionError(f"{self.db.path} holds no {what}; it is seeded from the shipped "
+                                      f"calibration: reinstall tablebot or use a new database")
+            setattr(self, attribute, model)
+        return model
 
     def locate(self, observation: Observation, obj: SceneObject, table: str,
                within: float | None = None) -> SceneObject | None:
