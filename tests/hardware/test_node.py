@@ -178,8 +178,8 @@ def test_gripper_closes_on_an_object_and_knows_it(shared):
     motion = robot.gripper.close(force=12.0)
     assert motion.wait(3.0) == "succeeded" and motion.reason == "holding"
     deadline = time.monotonic() + 1.0                     # state is published at 10 Hz (later on a busy machine)
-    state = robot.gripper.state()
-    while abs(state.force - 12.0) > 1.2 and time.monotonic() < deadline:
+    state = robot.gripper.state()                         # and may still be one from before the motion ended
+    while (not state.holding or abs(state.force - 12.0) > 1.2) and time.monotonic() < deadline:
         time.sleep(0.05)
         state = robot.gripper.state()
     assert state.holding and state.width == pytest.approx(width, abs=1e-3)
