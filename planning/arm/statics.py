@@ -26,7 +26,16 @@ GRAVITY = 9.81
 class Weighing:
     mass: float             # kg (may come out slightly negative for nothing held: noise)
     residual: float         # N m, RMS of what a point mass at the frame does not explain
-    sensitivity: float      # N m per kg: how strongly this pose feels a weight (norm of the lever column)
+    column: np.ndarray      # N m per kg on each joint: ``payload_torques`` at the pose
+
+    @property
+    def sensitivity(self) -> float:
+        """N m per kg: how strongly this pose feels a weight (the norm of ``column``)."""
+        return float(np.linalg.norm(self.column))
+
+    def mass_sigma(self, torque_sigma) -> float:
+        """The mass's standard deviation (kg) for independent torque errors of ``torque_sigma`` (N m each)."""
+        return float(np.linalg.norm(self.column * np.asarray(torque_sigma, float))) / self.sensitivity ** 2
 
 
 def payload_torques(model: RobotModel, q, frame: str) -> np.ndarray:
@@ -48,4 +57,4 @@ def weigh(model: RobotModel, q, frame: str, torques) -> Weighing:
         raise ValueError(f"a weight at {frame} loads no joint in this configuration: weigh in another pose")
     mass = float(column @ torques) / norm2
     residual = float(np.sqrt(np.mean((torques - mass * column) ** 2)))
-    return Weighing(mass, residual, float(np.sqrt(norm2)))
+    return Weighing(mass, residual, column)

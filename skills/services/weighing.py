@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planning.arm.statics import payload_torques
 from planning.arm.statics import weigh as payload_mass
 from skills.services.motion import TOOL, Motion, MotionError
 
@@ -85,7 +84,5 @@ def weigh(m: Motion, token) -> Weight:
         raise MotionError(f"the arm is {np.degrees(np.max(np.abs(loaded.q - m.tare.q))):.1f} deg from where it "
                           f"was tared: tare again at the stowed pose")
     w = payload_mass(m.model, loaded.q, TOOL, loaded.torques - m.tare.torques)
-    column = payload_torques(m.model, loaded.q, TOOL)
-    spread = np.hypot(loaded.spread, m.tare.spread)
-    noise = float(np.sqrt(np.sum((column * spread) ** 2))) / w.sensitivity ** 2    # the least squares' own
+    noise = w.mass_sigma(np.hypot(loaded.spread, m.tare.spread))
     return Weight(w.mass, max(MASS_FLOOR, noise, w.residual / w.sensitivity), w.residual)

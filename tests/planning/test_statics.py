@@ -38,6 +38,7 @@ def test_weigh_recovers_a_mass_from_noisy_torques_and_says_how_well_it_fits(tabl
     w = weigh(tablebot, np.array(STOW), "gripper_tcp", torques)
     assert w.mass == pytest.approx(0.06, abs=0.006)
     assert w.residual < 0.005 and w.sensitivity > 4.0          # the stowed arm's shoulder feels ~4.5 N m/kg
+    assert w.mass_sigma(np.full(len(ARM), 0.002)) == pytest.approx(0.002 / w.sensitivity)   # isotropic noise
     pushed = torques + np.array([0.0, 0.0, 0.0, 0.3, 0.0, 0.0])  # a joint the weight does not load, pushed
     assert weigh(tablebot, np.array(STOW), "gripper_tcp", pushed).residual > 0.1
 
