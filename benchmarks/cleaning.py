@@ -100,15 +100,12 @@ def episode(seed: int, robot: str, rounds: int, work: Path, records: Path | None
 def _weighing(services, event: dict) -> dict:
     """A weighing event beside the truth: the item the hand holds while the event arrives (the
     robot has yet to drive to the bin) and its simulated mass."""
-    held = services.sim.truth()["held"]
-    item = catalogue.item(_truth_item(services, held)) if held else None
+    truth = services.sim.truth()
+    held = truth["held"]
+    item = catalogue.item(next(o["item"] for o in truth["objects"] if o["name"] == held)) if held else None
     return {"held": held, "material": item.material if item else None,
             "true_mass": round(mass(item), 4) if item else None, "mass": event["data"]["mass"],
             "sigma": event["data"]["sigma"], "message": event["message"]}
-
-
-def _truth_item(services, name: str) -> str:
-    return next(o["item"] for o in services.sim.truth()["objects"] if o["name"] == name)
 
 
 def _robot_time(services) -> float:
