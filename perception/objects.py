@@ -25,13 +25,21 @@ pixels are merged into objects in **plan view**, on the table plane
 convex hulls, grown by ``footprint_link`` cells, overlap, or when a part
 at most ``shadow_share`` the size of another, and as tall as it (within
 ``shadow_tolerance``), lies in the other's *shadow* (the table area hidden
-behind it from the camera). The shadow rule joins a cup's near wall to the
+behind it from the camera), no farther from it than ``shadow_reach`` times
+the wider one's width across the line of sight. The shadow rule joins a cup's near wall to the
 far inner wall seen over its rim, and a plate's near rim to its far rim and
 floor: the image splits them at a depth step (and at the rim's sides, seen
 edge-on, the TOF returns nothing), and their visible hulls can be
 centimetres apart, yet the far part lies where the near part hides the
-table, and both end at the rim's height. Its price: a much smaller object
-of the same height, mostly hidden right behind another, joins it.
+table, and both end at the rim's height; and the gap between the two is
+well under the rim's diameter (the parts meet at the rim's sides). Its
+price: a much smaller object of the same height, mostly hidden right behind
+another and less than half the other's width behind it, joins it. Without
+the reach a can 27 cm behind a tall cup of its height joined it in three of
+four views of a tidy table (and the robot learned one red box between the
+two); ``benchmarks/extraction.py`` chose 0.5: over 256 views of the
+cleaning scenes it leaves 4 of 48 merged sightings and splits nothing more
+(0.3 starts splitting cups).
 Specks below ``min_points`` take
 no part (they would chain neighbours together). ``clustering="image"``
 keeps the image components as they are (PCL's organised segmentation).
@@ -105,6 +113,7 @@ class Extraction:
     shadow_merge: bool = True       # join a small part lying in another's shadow, as tall as it
     shadow_tolerance: float = 0.005  # what "as tall" means for shadow_merge (m)
     shadow_share: float = 0.5       # what "small" means: at most this share of the other's pixels
+    shadow_reach: float = 0.5       # how far apart the two may be, in the wider one's widths across the view
     cluster_distance: float = 0.015  # neighbours closer than this touch (m)
     min_points: int = 12
     min_seeds: int = 4              # seed pixels a part needs (table noise seeds alone)
@@ -151,7 +160,7 @@ def extract_objects(cloud: Cloud, table: Table, registration: Registration | Non
         camera = table.to_table(cloud.origin[None])[0]
         labels = _footprints(table.to_table(cloud.world.astype(np.float64)), parts, camera,
                              p.footprint_cell, p.footprint_link, p.shadow_tolerance,
-                             p.shadow_merge, p.shadow_share)
+                             p.shadow_merge, p.shadow_share, p.shadow_reach)
     elif p.clustering == "image":
         labels = parts
     else:
@@ -177,15 +186,17 @@ def extract_objects(cloud: Cloud, table: Table, registration: Registration | Non
 
 def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: float,
                 link: int, height_tolerance: float, use_shadows: bool,
-                shadow_share: float) -> np.ndarray:
+                shadow_share: float, shadow_reach: float) -> np.ndarray:
     """Merge image components (``parts``, 0 = none) that are one thing in plan view.
 
     ``local`` holds every pixel's table-frame point, ``camera`` the camera
     centre in the table frame. Two parts merge when the hull of one (grown by
     ``link`` cells of ``cell`` metres) overlaps the other's hull, or, being
     much smaller (``shadow_share``) and as tall, its *shadow* (the table area
-    hidden behind it from the camera): what is seen of a cup's far inner wall
-    over its rim lies in the shadow of its near side.
+    hidden behind it from the camera), the two no farther apart than
+    ``shadow_reach`` times the wider one's width across the line of sight: what is seen
+    of a cup's far inner wall over its rim lies in the shadow of its near
+    side, less than a diameter behind it.
     """
     ids = [int(i) for i in np.unique(parts[parts > 0])]
     if len(ids) <= 1:
@@ -233,13 +244,30 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
             small, large = sorted((len(pts[a]), len(pts[b])))
             if (not joined and use_shadows and abs(top[b] - top[a]) <= height_tolerance
                     and small <= shadow_share * large):
-                joined = np.any(hull[b] & shadow[a]) or np.any(hull[a] & shadow[b])
+                reach = shadow_reach * max(_width(pts[a], cam), _width(pts[b], cam)) / cell
+                joined = ((np.any(hull[b] & shadow[a]) or np.any(hull[a] & shadow[b]))
+                          and _gap(hull[a], hull[b]) <= reach)
             if joined:
                 parent[find(b)] = find(a)
     lut = np.zeros(max(ids) + 1, np.int32)
     for i in ids:
         lut[i] = find(i)
     return lut[parts]
+
+
+def _gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Cells between rasters ``a`` and ``b`` (0 where they touch)."""
+    outside = cv2.distanceTransform((a == 0).astype(np.uint8), cv2.DIST_L2, 3)
+    return float(outside[b > 0].min())
+
+
+def _width(points: np.ndarray, camera: np.ndarray) -> float:
+    """Plan-view extent of ``points`` across the line of sight from ``camera`` to their centre."""
+    xy = points[:, :2]
+    sight = xy.mean(axis=0) - camera[:2]
+    across = np.array([-sight[1], sight[0]]) / max(float(np.hypot(*sight)), 1e-9)
+    d = xy @ across
+    return float(d.max() - d.min())
 
 
 def _components(world: np.ndarray, mask: np.ndarray, max_distance: float) -> np.ndarray:

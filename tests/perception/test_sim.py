@@ -141,6 +141,23 @@ def test_a_cube_is_found_where_it_stands_and_as_it_is_turned(yaw):
     assert min(turn, 90.0 - turn) < 5.0, np.degrees(cube.yaw)
 
 
+@pytest.mark.parametrize("tilt", [0.35, 0.6])
+def test_a_can_behind_a_tall_cup_of_its_height_is_an_object_of_its_own(tilt):
+    """A can 27 cm straight behind a cup as tall as it lies in the cup's shadow, yet is two objects:
+    the shadow rule that joins a cup's far inner wall to its near wall reaches less than the cup's
+    width behind it (without that limit the two came out as one in a tidy scene's views, and the
+    robot learned one object between them)."""
+    world, names = _world([("red_cup_tall", (-0.373, -0.150), -0.66), ("soda_can", (-0.100, -0.191), -0.14)])
+    world.joints.set_positions({"head_tilt_joint": tilt})
+    _, frame = _frame(world)
+    table = detect_table(frame.cloud)
+    found = extract_objects(frame.cloud, table, frame.registration, nir=frame.nir)
+    truth = {o.name: table.to_table(o.pose[:3, 3][None])[0, :2] for o in world.ground_truth().objects}
+    assert len(found) == 2, [o.position for o in found]
+    for obj, name in zip(found, names):         # nearest first: the cup, then the can
+        assert np.hypot(*(obj.position - truth[name])) < 0.015, (name, obj.position, truth[name])
+
+
 def test_a_mug_faces_its_handle_and_a_can_or_carton_never_shows_one():
     """Turned round in 30 deg steps, a mug shows its handle (2.8 cm out, two TOF pixels) in at least
     half the views, and every view that shows one faces it within 10 deg over a whole turn; a can's and
