@@ -4,7 +4,10 @@ Burnable rubbish (paper, wood, fabric: ``burnable`` on its
 ``SceneObject``, from material recognition) goes to the burnable bin,
 the rest to the unburnable one. First the head looks at it: a close look
 that recognises it as a known object (a distant view may not) keeps it on
-the table, and the skill fails saying so. The skill grasps it (driving to the side
+the table, and the skill fails saying so; unless another object on the table
+already carries that label, ``objects`` then gets it as that known object (its
+label, memorised place and confidence from the close look), for the known
+objects' pass to put back. The skill grasps it (driving to the side
 facing it when needed), stows the arm with it and weighs it there
 (``weigh``: the servos' currents against the empty hand's at the same pose,
 :mod:`skills.services.weighing`); the weight for the object's size is
@@ -19,13 +22,15 @@ from. ``bin`` gets the bin it went to.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from executive import Status
 from skills._worker import WorkerSkill
 from perception.material import BURNABLE
 from skills.services import weighing
-from skills.services.manipulation import CLOSE_FORCE, confirm_rubbish, drop, fetch
+from skills.services.manipulation import CLOSE_FORCE, drop, fetch, known_from_close
 from skills.services.motion import MotionError
 from skills.services.perception import PerceptionError
 from skills.types import SceneObject, TableEstimate
@@ -48,13 +53,14 @@ class Discard(WorkerSkill):
         """Weigh the object in the hand and let its weight for its size correct the NIR's bin."""
 
     inputs = {"object": SceneObject, "table": TableEstimate, "objects": list[SceneObject]}
-    outputs = {"bin": str}
+    outputs = {"bin": str, "objects": list[SceneObject]}
     services = ("arm", "gripper", "head", "camera", "base", "clock", "motion", "navigation", "localisation",
                 "perception", "knowledge")
     halt_timeout = 5.0
 
     def start(self) -> None:
         self.obj, self.table, self.objects = self.read("object"), self.read("table"), self.read("objects")
+        self.known: SceneObject | None = None
         super().start()
 
     def work(self, token) -> str:
@@ -73,8 +79,7 @@ class Discard(WorkerSkill):
             if self.params.weigh:
                 weighing.ensure_tare(m, token)
             if self.params.known_confidence < 1.0:
-                confirm_rubbish(m, self.service("perception"), obj, self.table, token,
-                                min_confidence=self.params.known_confidence)
+                self._keep_if_known(m, obj, token)
             held = fetch(m, nav, self.service("perception"), gripper, obj, self.table, self.objects, token,
                          force=self.params.force, progress=self.progress, event=self.event)
             side = nav.here()
@@ -103,6 +108,24 @@ class Discard(WorkerSkill):
                 goals.sort(key=lambda g: float(np.hypot(*(g.pose[:2] - back[:2]))))
                 nav.go(goals, token, self.progress)
         return kind
+
+    def _keep_if_known(self, m, obj: SceneObject, token) -> None:
+        """Fail (for good) when a close look recognises ``obj`` as a known object; see the module doc."""
+        seen = known_from_close(m, self.service("perception"), obj, self.table, token,
+                                min_confidence=self.params.known_confidence)
+        if seen is None:
+            return
+        said = f"{obj.id} looks like the known {seen.label} from close up (confidence {seen.confidence:.2f})"
+        twin = next((o for o in self.objects if o.label == seen.label and o.id != obj.id), None)
+        if twin is not None:
+            raise MotionError(f"{said}, but {twin.id} on the table was taken for {seen.label}: not thrown away; "
+                              f"observe both again", final=True)
+        self.known = dataclasses.replace(seen, id=obj.id)
+        raise MotionError(f"{said}: not thrown away; it is put back with the known objects", final=True)
+
+    def failed(self, error: Exception) -> None:
+        if self.known is not None:
+            self.write("objects", [self.known if o.id == self.known.id else o for o in self.objects])
 
     def _weighed(self, m, obj: SceneObject, kind: str, token) -> str:
         """The bin after weighing: the NIR posteriors times the weight's likelihood for the object's size."""

@@ -51,6 +51,8 @@ root:
         params: {table: "${table}", min_confidence: "${recognition_confidence}", max_offset: "${max_table_offset}"}
         remap: {observation: $observation, table_seen: $table_seen, objects: $objects, robot_pose: $robot_pose}
 
+    # Rubbish out. discard looks at each item from close first: one it then recognises as a known
+    # object stays, and comes back into `objects` known, for the known pass below to put back.
     - for_each:
         name: rubbish
         items: objects

@@ -451,22 +451,22 @@ def look_again(motion: Motion, perception, obj: SceneObject, table: TableEstimat
     return replace(obj, position=found.position, yaw=found.yaw, detail=found.detail)
 
 
-def confirm_rubbish(motion: Motion, perception, obj: SceneObject, table: TableEstimate, token, *,
-                    min_confidence: float) -> None:
-    """MotionError if a close look recognises ``obj`` as a known object (a distant view may not).
+def known_from_close(motion: Motion, perception, obj: SceneObject, table: TableEstimate, token, *,
+                     min_confidence: float) -> SceneObject | None:
+    """``obj`` as a close look recognises it, when that is as a known object at least ``min_confidence`` sure.
 
-    Throwing a known object away cannot be undone, so before a discard the
-    head looks at it and the view is recognised again; an object seen as
-    known with at least ``min_confidence`` stays on the table.
+    Throwing a known object away cannot be undone, and a distant view may
+    take one for rubbish, so before a discard the head looks at it and the
+    view is recognised again. None: it is rubbish, or nothing was ever learned.
     """
     try:
         seen = perception.identify(_close_look(motion, perception, obj, table, token), obj, table.name,
                                    within=LOOK_WITHIN)
     except PerceptionError:             # nothing was ever learned: nothing known to keep
-        return
+        return None
     if seen is not None and seen.label is not None and seen.confidence >= min_confidence:
-        raise MotionError(f"{_label(obj)} looks like the known {seen.label} from close up (confidence "
-                          f"{seen.confidence:.2f}): not thrown away; recognise the objects again", final=True)
+        return seen
+    return None
 
 
 class Reach:

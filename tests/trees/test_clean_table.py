@@ -13,6 +13,8 @@ from pathlib import Path
 
 from py_trees.common import Status
 
+from executive.registry import SkillRegistry
+from executive.skill import Skill
 from skills.types import DebrisRegion
 from tree_mocks import (DETECT_DEBRIS, DETECT_OBJECTS, DISCARD, DOCKED, LOCALISE, LOOK_CLOSER_DRIVE,
                         RECOGNIZE_MATERIAL, RECOGNIZE_OBJECTS, RELOCALISE, RELOCALISED, RESTORE, RESTORE_AGAIN,
@@ -208,6 +210,30 @@ def test_rubbish_still_unsure_after_three_looks_goes_into_the_likelier_bin(run_t
     (given,) = run.mock(DISCARD).inputs
     assert (given["object"].id, given["object"].material, given["object"].burnable) == ("obj3", "paper", True)
     assert logs(run, "warning") == ["obj3: going on with the likelier bin (paper)"]
+
+
+def test_rubbish_a_close_look_knows_is_put_back_with_the_known_objects_not_thrown_away(run_tree):
+    """The view took the box for rubbish; discard's close look knows it (the skill writes it, known, into
+    ``objects`` and fails for good): it is not tried again, and the known pass restores it to its place."""
+    box_as_rubbish = replace(box(), label=None, confidence=0.0, target=None, in_place=None)
+    scene = Scene([[box_as_rubbish, cup()]], HEADS[:1], materials={"obj7": "paper"})
+    real = SkillRegistry.installed().skills["discard"]
+
+    class KnowsTheBox(Skill):
+        Params, inputs, outputs = real.Params, real.inputs, real.outputs
+
+        def update(self) -> Status:
+            objects = self.read("objects")
+            self.write("objects", [box() if o.id == "obj7" else o for o in objects])
+            return self.fail("obj7 looks like the known white_box from close up", final=True)
+
+    run = clean(run_tree, scene, mocks={DISCARD: None}, skills={"discard": KnowsTheBox}, max_rounds=1)
+    tries = [e for e in run.events("failure") if e["node"].endswith("/discard")]
+    assert len(tries) == 1                                    # for good: not retried
+    restored = [i["object"] for i in run.mock(RESTORE).inputs]
+    assert [(o.id, o.label, o.target) for o in restored] == [("obj7", "white_box", (-0.4, -0.2, 0.5)),
+                                                             ("obj1", "red_cup", (0.3, 0.2, 0.0))]
+    assert scene.get("obj7").position == (-0.4, -0.2) and scene.get("obj7").in_place
 
 
 def test_a_slipping_pick_is_retried_up_to_grasp_attempts_then_given_up_and_the_others_handled(run_tree):

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from hardware.sim.poses import se2
-from scenes import failures, run, world_T_map
+from scenes import BLACKBOARD, failures, run, run_skills, skills, world_T_map
 from skills.robots.sim import lockstep
 
 LEARN = """
@@ -314,3 +315,44 @@ def test_an_object_cut_by_the_image_border_is_marked_and_seen_whole_when_looked_
     again = detect(f"{{table: table, at: [{part.position[0]:.3f}, {part.position[1]:.3f}]}}")
     whole = min(again, key=lambda o: math.dist(o.position, part.position))
     assert not whole.partial and whole.size[0] * whole.size[1] > part.size[0] * part.size[1]
+
+
+def test_discard_keeps_a_known_object_a_close_look_recognises_and_hands_it_back_known(learned):
+    """A known object passed to discard as rubbish: the close look before the pick recognises it, the skill
+    fails for good without touching it, and ``objects`` gets it back with its label and memorised place."""
+    outcome, bb, entries = run(learned, """
+  sequence:
+    - observe: {heads: [[0.0, 0.45]]}
+    - detect_table: {learned: table}
+    - detect_objects
+    - selector: [recognize_objects: {table: table}, succeed]
+""")
+    assert outcome.result == "success", failures(entries)
+    known = max((o for o in bb["objects"] if o.known and not o.partial), key=lambda o: o.confidence)
+    as_rubbish = replace(known, label=None, target=None, in_place=None, confidence=0.0, material="paper",
+                         burnable=True)
+    objects = [as_rubbish if o.id == known.id else o for o in bb["objects"]]
+    world = learned.sim.holder.world
+    table_T_world = np.linalg.inv(world.table_frame(world.scene.tables[0].name))
+    bins = {b.spec.accepts: [round(float(v), 2) for v in (table_T_world @ [*b.position, 0.72, 1.0])[:2]]
+            for b in world.scene.bins}
+    before = {o.name: o.pose.copy() for o in world.ground_truth().objects}
+    from skills.discard import Discard
+    from skills.teach_bins import TeachBins
+
+    outcome, after, entries = run_skills(learned, BLACKBOARD + "  bin: str\n" + f"""root:
+  sequence:
+    - teach_bins: {{burnable: {bins['burnable']}, unburnable: {bins['unburnable']}}}
+    - discard: {{weigh: false}}
+""", {**skills(), "teach_bins": TeachBins, "discard": Discard},
+        blackboard={"object": as_rubbish, "objects": objects, "table": bb["table"]})
+    assert outcome.result == "failure"
+    (reason,) = failures(entries)
+    assert f"looks like the known {known.label} from close up" in reason and "put back with the known" in reason
+    back = next(o for o in after["objects"] if o.id == known.id)
+    assert (back.label, back.target) == (known.label, known.target)
+    assert math.dist(back.position, known.position) < 0.03
+    assert [o.id for o in after["objects"]] == [o.id for o in objects]
+    truth = world.ground_truth()
+    assert truth.objects and all(np.allclose(o.pose, before[o.name]) for o in truth.objects)   # nothing moved
+    assert learned.sim.truth()["held"] is None
