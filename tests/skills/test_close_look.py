@@ -1,0 +1,32 @@
+"""discard's reading of the close look it takes before a throw (``skills.discard.close_look_says``)."""
+
+from dataclasses import replace
+
+from skills.discard import close_look_says
+from skills.types import SceneObject
+
+RUBBISH = SceneObject("obj3", (0.2, -0.1), 0.0, (0.07, 0.07, 0.1), "cylinder")
+SEEN = replace(RUBBISH, label="grey_can", confidence=0.6, target=(-0.3, 0.1, 0.0), in_place=False)
+
+
+def _other(label, in_place):
+    return SceneObject("obj5", (-0.3, 0.1), 0.0, (0.07, 0.07, 0.1), "cylinder", label=label,
+                       target=(-0.3, 0.1, 0.0), in_place=in_place)
+
+
+def test_nothing_known_from_close_is_rubbish():
+    assert close_look_says(None, RUBBISH, [RUBBISH]) == ("rubbish", None)
+
+
+def test_a_known_label_no_other_object_carries_makes_it_that_known_object():
+    assert close_look_says(SEEN, RUBBISH, [RUBBISH, _other("red_cup", True)]) == ("known", None)
+
+
+def test_a_label_another_object_carries_at_its_place_means_the_close_look_was_wrong():
+    twin = _other("grey_can", True)
+    assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("rubbish", twin)
+
+
+def test_a_label_another_object_carries_out_of_its_place_leaves_both_in_doubt():
+    twin = _other("grey_can", False)
+    assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("unsure", twin)
