@@ -6,7 +6,10 @@ within ``position_tolerance`` and ``yaw_tolerance``; a round object's yaw
 does not count, a box's modulo half a turn, a square box's a quarter, a mug's
 (its handle seen) over a whole turn) is left alone and the
 skill succeeds; so is one at its place but turned, if a second, close
-look sees it within the tolerance after all. Otherwise: grasp it (driving to the side facing it when
+look sees it within the tolerance after all. A mug whose memorised yaw came
+from its handle, when no view so far showed the handle, is first looked at
+from close and then from up to ``handle_sides`` other table sides until its
+handle shows (else it is turned by a guess, and an event says so). Otherwise: grasp it (driving to the side facing it when
 needed), carry it (driving to the side facing its place when needed), put
 it down there, back off and stow the arm. When it cannot be put at its
 place (the place is taken, out of reach from every side) it is put back
@@ -21,12 +24,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from executive import Status
 from perception.tidy import yaw_error
 from skills._worker import WorkerSkill
 from skills.services.manipulation import CLOSE_FORCE, fetch, free_spots, put, put_first, retreat, seen_close
 from skills.services.motion import MotionError
-from skills.types import SceneObject, TableEstimate
+from skills.types import TURN, SceneObject, TableEstimate
 
 
 def in_place(obj: SceneObject, position_tolerance: float, yaw_tolerance: float) -> bool:
@@ -67,6 +72,8 @@ class RestoreObject(WorkerSkill):
         """Degrees from its memorised yaw within which an object counts as in place."""
         force: float = CLOSE_FORCE
         """Squeeze force of the gripper, newtons."""
+        handle_sides: int = 2
+        """Other table sides a mug whose handle no view showed is looked at from before it is turned."""
 
     inputs = {"object": SceneObject, "table": TableEstimate, "objects": list[SceneObject]}
     outputs = {"object": SceneObject}
@@ -93,6 +100,13 @@ class RestoreObject(WorkerSkill):
         common = dict(progress=self.progress, event=self.event)
         with m.lock:
             m.set_scene(self.table, self.objects)
+            if obj.target_period == TURN and obj.symmetry != TURN:
+                obj = self._seek_handle(m, nav, obj, token)
+                if obj.symmetry == TURN and in_place(dataclasses.replace(obj, in_place=None),
+                                                     self.params.position_tolerance, tolerance):
+                    self.event(f"{name} is in its place already (its handle shows it turned by less than "
+                               f"{self.params.yaw_tolerance:.0f} deg)")
+                    return "in place"
             if _at_place(obj, self.params.position_tolerance):     # so out of place by its yaw alone
                 # One view's yaw can be far off (a mug's footprint, a carton's top): turning an object
                 # that stood right on that word alone makes it wrong; a second, close look must agree.
@@ -119,6 +133,34 @@ class RestoreObject(WorkerSkill):
             retreat(m, token)
         self.event(f"{name} restored", at=[round(float(v), 3) for v in target])
         return "restored"
+
+    def _seek_handle(self, m, nav, obj: SceneObject, token) -> SceneObject:
+        """``obj`` with the heading its handle gives, looked for from here, then from other table sides.
+
+        Its memorised yaw came from its handle, and no view so far showed the
+        handle (behind the body, or in the cone straight behind it where the
+        TOF's mixed pixels make it useless): turning it by its round top's yaw
+        would be a guess. Returns ``obj`` as it was when no side shows it.
+        """
+        perception, name = self.service("perception"), obj.label or obj.id
+        where = (self.table.pose @ np.array([obj.position[0], obj.position[1], 0.0, 1.0]))[:2]
+        here = nav.here()
+        try:
+            goals = nav.table_goals(self.table.pose, self.table.size, toward=where, name=self.table.name)
+        except MotionError:
+            goals = []
+        others = [g for g in goals if np.hypot(*(g.pose[:2] - here[:2])) > 0.3][:self.params.handle_sides]
+        for goal in [None, *others]:
+            if goal is not None:
+                m.move_named("stow", token)
+                nav.go([goal], token, self.progress)
+            seen = seen_close(m, perception, obj, self.table, token)
+            if seen is not None and seen.symmetry == TURN:
+                self.event(f"{name}'s handle seen from " + ("here" if goal is None else goal.name),
+                           yaw=round(math.degrees(seen.yaw), 1))
+                return dataclasses.replace(obj, position=seen.position, yaw=seen.yaw, yaw_period=TURN)
+        self.event(f"{name}'s handle shows from none of {1 + len(others)} sides: its heading is a guess")
+        return obj
 
     def _set_down(self, m, nav, gripper, held, token, common) -> str:
         """Put a held object back where it was taken from, else on the nearest free spot of the table."""

@@ -72,7 +72,8 @@ class SceneObject:
     Geometry from detection; ``label`` and ``likelihood`` from recognition
     (``label`` None = unknown, i.e. rubbish); ``material`` and ``burnable``
     from material recognition of rubbish; ``target`` is the memorised table
-    pose (x, y, yaw) of a known object.
+    pose (x, y, yaw) of a known object, and ``target_period`` the turn that
+    memorised yaw is known modulo (a mug's handle gave a whole one).
     """
 
     id: str                          # unique within one observation, e.g. "obj3"
@@ -91,6 +92,7 @@ class SceneObject:
     in_place: bool | None = None
     color_box: tuple[int, int, int, int] | None = None
     yaw_period: float | None = None  # its yaw matters modulo this (0: not at all); None: as its shape says
+    target_period: float | None = None   # the memorised yaw's (TURN: a handle gave it); None: not known
     detail: Any = field(default=None, repr=False)   # perception.objects.TableObject
 
     @property

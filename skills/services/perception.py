@@ -336,7 +336,8 @@ class Perception:
             o = out[best]
             error = math.hypot(o.position[0] - p.x, o.position[1] - p.y)
             ok = error <= s.position_tolerance and yaw_error(o.yaw, p.yaw, _period(p, o)) <= s.yaw_tolerance
-            out[best] = dataclasses.replace(o, target=(p.x, p.y, p.yaw), in_place=bool(ok))
+            out[best] = dataclasses.replace(o, target=(p.x, p.y, p.yaw), target_period=p.yaw_period,
+                                            in_place=bool(ok))
         return out
 
     # -- material ---------------------------------------------------------------------

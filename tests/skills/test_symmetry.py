@@ -37,3 +37,18 @@ def test_a_mug_s_yaw_is_compared_only_when_its_handle_shows_now_and_did_at_learn
     assert _period(box, _seen(0.0, math.pi, "box")) == math.pi
     assert _period(box, _seen(0.0, TURN)) == 0.0                 # learned a box, looks like a mug: do not judge
     assert _period(box, _seen(0.0, 0.0)) == 0.0
+
+
+def test_a_known_object_carries_the_symmetry_its_memorised_yaw_was_learned_with():
+    """recognition's placing gives each known object its target and the turn that target's yaw is known
+    modulo: a whole one for a mug whose handle showed at learning, whatever the view shows now."""
+    from types import SimpleNamespace
+
+    from perception.tidy import Layout
+    from skills.services.perception import Perception, Settings
+
+    layout = Layout([Placement("mug", 0.1, 0.2, 1.0, TURN), Placement("box", -0.2, 0.0, 0.3, math.pi)])
+    seen = [_seen(0.0, 0.0), SceneObject("obj2", (0.3, 0.1), 0.3, (0.1, 0.05, 0.1), "box", label="box")]
+    mug, box = Perception.place(SimpleNamespace(settings=Settings()), seen, layout)
+    assert (mug.target, mug.target_period) == ((0.1, 0.2, 1.0), TURN)
+    assert (box.target, box.target_period, box.in_place) == ((-0.2, 0.0, 0.3), math.pi, False)
