@@ -19,7 +19,8 @@ the bin is the likelier one after both. Then it drives to the bin, holds
 it over the bin's opening with its lowest point ``clearance`` above the
 rim and opens the gripper there, at rest: a drop within the opening, not
 a throw. Then it stows the arm and drives back to the table side it came
-from. ``bin`` gets the bin it went to.
+from. ``bin`` gets the bin it went to, and ``objects`` loses it (the skills
+after it plan round what is still on the table).
 """
 
 from __future__ import annotations
@@ -153,6 +154,7 @@ class Discard(WorkerSkill):
 
     def done(self, kind: str) -> Status:
         self.write("bin", kind)
+        self.write("objects", [o for o in self.objects if o.id != self.obj.id])    # nothing to plan round there
         return Status.SUCCESS
 
 

@@ -16,7 +16,8 @@ place (the place is taken, out of reach from every side) it is put back
 where it was taken from, or failing that on the nearest free spot of the
 table (never kept in the gripper), and the skill fails saying why.
 ``object`` gets the object where it was left: at its place, or where it
-was set down instead (a tree may try again once the others have moved).
+was set down instead (a tree may try again once the others have moved);
+so does its entry in ``objects``, which the skills after it plan round.
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ class RestoreObject(WorkerSkill):
         """Other table sides a mug whose handle no view showed is looked at from before it is turned."""
 
     inputs = {"object": SceneObject, "table": TableEstimate, "objects": list[SceneObject]}
-    outputs = {"object": SceneObject}
+    outputs = {"object": SceneObject, "objects": list[SceneObject]}
     services = ("arm", "gripper", "head", "camera", "base", "clock", "motion", "navigation", "localisation",
                 "perception", "knowledge")
     halt_timeout = 5.0
@@ -181,10 +182,15 @@ class RestoreObject(WorkerSkill):
 
     def failed(self, error: Exception) -> None:
         if self.left is not None:
-            self.write("object", self.left)
+            self._moved(self.left)
 
     def done(self, result) -> Status:
         if result == "restored":
             x, y, yaw = self.obj.target
-            self.write("object", dataclasses.replace(self.obj, position=(x, y), yaw=yaw, in_place=True))
+            self._moved(dataclasses.replace(self.obj, position=(x, y), yaw=yaw, in_place=True))
         return Status.SUCCESS
+
+    def _moved(self, now: SceneObject) -> None:
+        """``object``, and its entry in ``objects``, where it stands now: the next skill plans round it there."""
+        self.write("object", now)
+        self.write("objects", [now if o.id == now.id else o for o in self.objects])

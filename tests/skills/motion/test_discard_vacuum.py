@@ -60,13 +60,16 @@ MISREAD = {"wood": 0.02, "fabric": 0.1, "paper": 0.55, "plastic": 0.02, "can": 0
 ])
 def test_discard_drops_rubbish_into_the_bin_of_its_material(robot, name, kind, nir):
     """The item ends in the bin that accepts its material, also when NIR misread it: in the hand it weighs
-    what its material of its size does (the event gives the weight); the robot comes back, arm stowed."""
+    what its material of its size does (the event gives the weight); the robot comes back, arm stowed;
+    ``objects`` no longer holds it."""
     bb = work_on(robot, name)
     bb["object"] = replace(bb["object"], material="paper", burnable=True, material_posteriors=nir)
+    objects = bb["objects"]
     before = world(robot).base.pose.copy()
     outcome, bb, entries = run(robot, "  discard\n", blackboard=bb)
     assert outcome.result == "success", failures(entries)
     assert bb["bin"] == kind
+    assert bb["object"].id not in [o.id for o in bb["objects"]] and len(bb["objects"]) == len(objects) - 1
     item = truth_object(robot, name)
     accepts = {b["name"]: b["accepts"] for b in robot.sim.truth()["bins"]}
     assert item.bin is not None and accepts[item.bin] == kind, item

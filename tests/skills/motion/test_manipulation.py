@@ -161,7 +161,8 @@ def test_grasp_and_place_put_the_object_at_the_target(robot):
 
 
 def test_restore_object_puts_a_moved_box_back(robot):
-    """A known cube moved on the table goes back within 3 cm and 15 degrees of its memorised pose."""
+    """A known cube moved on the table goes back within 3 cm and 15 degrees of its memorised pose; ``object``
+    and its entry in ``objects`` say it stands there now."""
     robot.sim.move("blue_block", at=(-0.30, -0.28), yaw=-0.5, table="table")
     bb = work_on(robot, "blue_block", SEED)
     target = bb["object"].target
@@ -171,6 +172,9 @@ def test_restore_object_puts_a_moved_box_back(robot):
     assert gap < 0.03 and folded(turn, 90.0) < 15.0, (gap, turn)
     assert stowed(robot)
     assert (*after["object"].position, after["object"].yaw) == target and after["object"].in_place is True
+    # the skills after it plan round the cube where it stands now
+    assert [o for o in after["objects"] if o.id == bb["object"].id] == [after["object"]]
+    assert [o.id for o in after["objects"]] == [o.id for o in bb["objects"]]
 
 
 def test_restore_object_turns_a_thing_with_a_handle_over_a_whole_turn(robot):
@@ -233,6 +237,7 @@ def test_restore_object_whose_place_cannot_be_reached_puts_it_back_and_says_why(
     left = after["object"]
     assert left.id == bb["object"].id and left.target == (0.0, 0.9, 0.0) and left.in_place is False
     assert np.hypot(left.position[0] + 0.30, left.position[1] + 0.20) < 0.03
+    assert [o for o in after["objects"] if o.id == left.id] == [left]
 
 
 def test_free_spots_keep_clear_of_objects_and_edges_nearest_first():
