@@ -116,9 +116,9 @@ class Discard(WorkerSkill):
         """Fail (for good) when a close look recognises ``obj`` as a known object; see the module doc."""
         seen = known_from_close(m, self.service("perception"), obj, self.table, token,
                                 min_confidence=self.params.known_confidence)
-        verdict, twin = close_look_says(seen, obj, self.objects)
         if seen is None:
             return
+        verdict, twin = close_look_says(seen, obj, self.objects)
         said = f"{obj.id} looks like the known {seen.label} from close up (confidence {seen.confidence:.2f})"
         if verdict == "rubbish":
             self.event(f"{said}, but {twin.id} stands at {seen.label}'s place: thrown away as rubbish")
