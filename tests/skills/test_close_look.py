@@ -9,8 +9,8 @@ RUBBISH = SceneObject("obj3", (0.2, -0.1), 0.0, (0.07, 0.07, 0.1), "cylinder")
 SEEN = replace(RUBBISH, label="grey_can", confidence=0.6, target=(-0.3, 0.1, 0.0), in_place=False)
 
 
-def _other(label, in_place):
-    return SceneObject("obj5", (-0.3, 0.1), 0.0, (0.07, 0.07, 0.1), "cylinder", label=label,
+def _other(label, in_place, confidence=0.8):
+    return SceneObject("obj5", (-0.3, 0.1), 0.0, (0.07, 0.07, 0.1), "cylinder", label=label, confidence=confidence,
                        target=(-0.3, 0.1, 0.0), in_place=in_place)
 
 
@@ -22,9 +22,14 @@ def test_a_known_label_no_other_object_carries_makes_it_that_known_object():
     assert close_look_says(SEEN, RUBBISH, [RUBBISH, _other("red_cup", True)]) == ("known", None)
 
 
-def test_a_label_another_object_carries_at_its_place_means_the_close_look_was_wrong():
+def test_a_label_another_object_carries_at_its_place_more_surely_means_the_close_look_was_wrong():
     twin = _other("grey_can", True)
     assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("rubbish", twin)
+
+
+def test_a_label_another_object_carries_at_its_place_less_surely_leaves_both_in_doubt():
+    twin = _other("grey_can", True, confidence=0.3)
+    assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("unsure", twin)
 
 
 def test_a_label_another_object_carries_out_of_its_place_leaves_both_in_doubt():
