@@ -7,9 +7,7 @@ that recognises it as a known object (a distant view may not) keeps it on
 the table, and the skill fails saying so; unless another object on the table
 already carries that label, ``objects`` then gets it as that known object (its
 label, memorised place and confidence from the close look), for the known
-objects' pass to put back. When another object carries the label at its
-memorised place, recognised more surely than the close look recognised this
-one, the close look is taken to be wrong and the item is thrown away. The skill grasps it (driving to the side
+objects' pass to put back. The skill grasps it (driving to the side
 facing it when needed), stows the arm with it and weighs it there
 (``weigh``: the servos' currents against the empty hand's at the same pose,
 :mod:`skills.services.weighing`); the weight for the object's size is
@@ -120,10 +118,6 @@ class Discard(WorkerSkill):
             return
         verdict, twin = close_look_says(seen, obj, self.objects)
         said = f"{obj.id} looks like the known {seen.label} from close up (confidence {seen.confidence:.2f})"
-        if verdict == "rubbish":
-            self.event(f"{said}, but {twin.id} stands at {seen.label}'s place (recognised {twin.confidence:.2f} "
-                       f"sure): thrown away as rubbish")
-            return
         if verdict == "unsure":
             raise MotionError(f"{said}, but {twin.id} on the table was taken for {seen.label}: not thrown away; "
                               f"observe both again", final=True)
@@ -164,14 +158,13 @@ def close_look_says(seen: SceneObject | None, obj: SceneObject,
     """What a close look that recognised rubbish ``obj`` as ``seen`` (None: nothing known) means.
 
     ("rubbish", None): throw it away. ("known", None): it is the known object
-    ``seen.label``. When another object in ``objects`` carries that label (its
-    *twin*, returned too): ("rubbish", twin) if the twin stands at the label's
-    memorised place and was recognised more surely than the close look
-    recognised ``obj`` (one object cannot be in two places), else ("unsure", twin).
+    ``seen.label``. ("unsure", twin) when another object in ``objects`` (its
+    *twin*) carries that label: one of the two recognitions is wrong, and
+    neither is thrown away on that. (Overruling the close look when the twin
+    stood at the label's place, recognised more surely, threw a known brick
+    away in both runs of the seed where it came into play.)
     """
     if seen is None:
         return "rubbish", None
     twin = next((o for o in objects if o.label == seen.label and o.id != obj.id), None)
-    if twin is None:
-        return "known", None
-    return ("rubbish" if twin.in_place and twin.confidence > seen.confidence else "unsure"), twin
+    return ("known", None) if twin is None else ("unsure", twin)

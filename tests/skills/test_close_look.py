@@ -22,16 +22,7 @@ def test_a_known_label_no_other_object_carries_makes_it_that_known_object():
     assert close_look_says(SEEN, RUBBISH, [RUBBISH, _other("red_cup", True)]) == ("known", None)
 
 
-def test_a_label_another_object_carries_at_its_place_more_surely_means_the_close_look_was_wrong():
-    twin = _other("grey_can", True)
-    assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("rubbish", twin)
-
-
-def test_a_label_another_object_carries_at_its_place_less_surely_leaves_both_in_doubt():
-    twin = _other("grey_can", True, confidence=0.3)
-    assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("unsure", twin)
-
-
-def test_a_label_another_object_carries_out_of_its_place_leaves_both_in_doubt():
-    twin = _other("grey_can", False)
-    assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("unsure", twin)
+def test_a_label_another_object_carries_leaves_both_in_doubt_wherever_that_one_stands():
+    for in_place, confidence in ((True, 0.8), (True, 0.3), (False, 0.8)):
+        twin = _other("grey_can", in_place, confidence)
+        assert close_look_says(SEEN, RUBBISH, [RUBBISH, twin]) == ("unsure", twin)
