@@ -142,6 +142,15 @@ def memorise_table(services, name: str = "table") -> None:
     services.knowledge.put(f"table/{name}/pose", {"pose": pose}, {"size": list(t.spec.size), "height": t.spec.height})
 
 
+def dock(services) -> None:
+    """Map the room, memorise the table where it stands and dock the base at its near side."""
+    outcome, _, entries = run(services, "  sequence: [plan_and_move, map_room]\n")
+    assert outcome.result == "success", failures(entries)
+    memorise_table(services)
+    outcome, _, entries = run(services, "  navigate_to: {goal: table}\n")
+    assert outcome.result == "success", failures(entries)
+
+
 def bins_in_table_frame(services) -> dict[str, tuple[float, float]]:
     """The bins' centres in the table frame, as an operator would measure them (to the centimetre)."""
     w = world(services)

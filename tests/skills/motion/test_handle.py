@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import pytest
 
-from motion_stage import failures, memorise_table, pose_error, run, scene_objects, table_estimate
+from motion_stage import dock, failures, pose_error, run, scene_objects, table_estimate
 from hardware.sim import generate
 from skills.robots.sim import lockstep
 from skills.types import TURN
@@ -23,11 +23,7 @@ def robot(tmp_path):
     path = tmp_path / "mug.yaml"
     path.write_text(scene.to_yaml())
     services = lockstep({"scene": str(path), "knowledge": str(tmp_path / "site.db")})
-    outcome, _, entries = run(services, "  sequence: [plan_and_move, map_room]\n")
-    assert outcome.result == "success", failures(entries)
-    memorise_table(services)
-    outcome, _, entries = run(services, "  navigate_to: {goal: table}\n")
-    assert outcome.result == "success", failures(entries)
+    dock(services)
     yield services
     services.close()
 

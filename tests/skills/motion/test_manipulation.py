@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from motion_stage import (arm_at_rest, failures, halt_took, memorise_table, pose_error, run, scene_objects, stowed,
+from motion_stage import (arm_at_rest, dock, failures, halt_took, pose_error, run, scene_objects, stowed,
                           table_estimate, work_on, world)
 from skills.plan_and_move import PlanAndMove
 from skills.robots.sim import lockstep
@@ -24,11 +24,7 @@ SEED = 0
 def robot(tmp_path_factory):
     """Seed 0's messy table, the room mapped, the table memorised, the base docked at the table's near side."""
     services = lockstep({"seed": SEED, "state": "mess", "knowledge": str(tmp_path_factory.mktemp("k") / "site.db")})
-    outcome, _, entries = run(services, "  sequence: [plan_and_move, map_room]\n")
-    assert outcome.result == "success", failures(entries)
-    memorise_table(services)
-    outcome, _, entries = run(services, "  navigate_to: {goal: table}\n")
-    assert outcome.result == "success", failures(entries)
+    dock(services)
     yield services
     services.close()
 

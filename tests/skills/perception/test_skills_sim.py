@@ -19,6 +19,16 @@ LEARN = """
 """
 
 
+# One look from the start pose, its objects detected and recognised (unsure verdicts kept).
+RECOGNISE = """
+  sequence:
+    - observe: {heads: [[0.0, 0.45]]}
+    - detect_table: {learned: table}
+    - detect_objects
+    - selector: [recognize_objects: {table: table}, succeed]
+"""
+
+
 @pytest.fixture(scope="module")
 def learned(tmp_path_factory):
     """A robot that has learned the tidy table of seed 0 (closed at the end of the module)."""
@@ -157,13 +167,7 @@ def test_perception_without_learning_says_what_to_learn(robot):
 
 def test_material_of_rubbish_and_of_an_object_seen_again_from_elsewhere(learned):
     learned.sim.mess(0)
-    outcome, bb, entries = run(learned, """
-  sequence:
-    - observe: {heads: [[0.0, 0.45]]}
-    - detect_table: {learned: table}
-    - detect_objects
-    - selector: [recognize_objects: {table: table}, succeed]
-""")
+    outcome, bb, entries = run(learned, RECOGNISE)
     assert outcome.result == "success", failures(entries)
     rubbish = [o for o in bb["objects"] if not o.known]
     assert rubbish
@@ -320,13 +324,7 @@ def test_an_object_cut_by_the_image_border_is_marked_and_seen_whole_when_looked_
 def test_discard_keeps_a_known_object_a_close_look_recognises_and_hands_it_back_known(learned):
     """A known object passed to discard as rubbish: the close look before the pick recognises it, the skill
     fails for good without touching it, and ``objects`` gets it back with its label and memorised place."""
-    outcome, bb, entries = run(learned, """
-  sequence:
-    - observe: {heads: [[0.0, 0.45]]}
-    - detect_table: {learned: table}
-    - detect_objects
-    - selector: [recognize_objects: {table: table}, succeed]
-""")
+    outcome, bb, entries = run(learned, RECOGNISE)
     assert outcome.result == "success", failures(entries)
     known = max((o for o in bb["objects"] if o.known and not o.partial), key=lambda o: o.confidence)
     as_rubbish = replace(known, label=None, target=None, in_place=None, confidence=0.0, material="paper",
