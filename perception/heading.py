@@ -9,7 +9,11 @@ footprint of all visible points leans towards the camera and takes in the
 TOF's mixed pixels behind the far edge. A round footprint has no heading,
 unless a handle sticks out of the top's circle below the rim (a mug): the
 direction of the points outside the circle at the handle's height gives
-the heading over a whole turn.
+the heading over a whole turn. The circle's radius is a percentile of the
+top's points' distances from its centre: their enclosing circle takes in
+the rim's noisy outliers and came out 1-1.7 cm too wide, which left only
+the outer few millimetres of a 2.8 cm handle beyond it (``handles`` in
+docs/benchmarks.md).
 
 Surprises: the mixed pixels behind the far edge float at every height
 between the top and the table, and there they look like a handle. Points
@@ -42,19 +46,23 @@ class Heading:
 class HandleSearch:
     """Where a round object's handle is looked for (see the module's docstring)."""
 
-    gap: float = 0.01              # m beyond the rim's radius a handle point starts
+    rim: float | None = 60.0       # percentile of the top's points' distances from its centre: the rim's
+                                   # radius (None: their enclosing circle, the rule before 2026-12-21)
+    gap: float = 0.015             # m beyond the rim's radius a handle point starts
     reach: float = 0.045           # m beyond the rim's radius it may reach
     band: tuple[float, float] = (0.25, 0.95)   # its height, as shares of the object's height
     min_points: int = 4            # points that make a handle
     spread: float = math.radians(20.0)   # a handle's points lie within this of their direction
     behind: float = math.radians(50.0)   # half-angle of the cone behind the object that cannot show one
     share: float = 0.7             # of the points outside the circle (and not behind) that must be the handle's
+    min_height: float = 0.06       # m: nothing lower has a handle (a tuna can's far rim looked like one)
 
 
 ROUND = 0.85        # a footprint filling less of its rectangle than this, and nearly as wide as long, is round
 NEARLY_ROUND = 0.8  # what "nearly as wide as long" means
 SQUARE = 0.9        # a footprint this nearly as wide as long is square
 ROUND_TOP = 0.65    # a top this nearly as wide as long, filling less than ROUND, may have a handle
+DISC = 0.7          # ... and at least this much (a disc fills pi / 4; a carton's corner seen alone, 0.53)
 
 
 def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
@@ -71,9 +79,12 @@ def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
     top32 = top.astype(np.float32)
     (cx, cy), (tw, th), angle = top_rect
     top_fill = cv2.contourArea(cv2.convexHull(top32)) / max(tw * th, 1e-12)
-    if min(tw, th) > ROUND_TOP * max(tw, th) and top_fill < ROUND:
-        _, radius = cv2.minEnclosingCircle(top32)
-        handle = _handle(np.array([cx, cy]), radius, points, camera, search or HandleSearch())
+    if min(tw, th) > ROUND_TOP * max(tw, th) and DISC <= top_fill < ROUND:
+        search = search or HandleSearch()
+        centre = np.array([cx, cy])
+        radius = (float(np.percentile(np.hypot(*(top - centre).T), search.rim)) if search.rim is not None
+                  else cv2.minEnclosingCircle(top32)[1])
+        handle = _handle(centre, radius, points, camera, search)
         if handle is not None:
             return Heading(handle, 2 * math.pi)
     if fill < ROUND and width > NEARLY_ROUND * length:
@@ -89,6 +100,8 @@ def _handle(centre: np.ndarray, radius: float, points: np.ndarray, camera: np.nd
     offset = points[:, :2] - centre
     r = np.hypot(offset[:, 0], offset[:, 1])
     top = float(np.percentile(points[:, 2], 95))
+    if top < s.min_height:
+        return None
     outside = ((r > radius + s.gap) & (r < radius + s.reach)
                & (points[:, 2] > s.band[0] * top) & (points[:, 2] < s.band[1] * top))
     away = math.atan2(*(centre - camera)[::-1])

@@ -40,7 +40,7 @@ from .poses import yaw_of
 GRAVITY = 9.81
 FINGER_BAND = (-0.05, 0.01)     # finger pads along the tool z axis, relative to the TCP (from the URDF)
 FINGER_WIDTH = 0.016
-RELEASE_MARGIN = 0.004          # the fingers must open this much past the object to let go
+RELEASE_MARGIN = 0.002          # the fingers must open this much past the object to let go (1 mm a side)
 THROW_SPEED = 0.05              # slower than this is a place, not a throw
 VACUUM_RADIUS = 0.02            # nozzle mouth radius plus suction reach, metres
 VACUUM_HEIGHT = 0.02            # mouth at most this high above the table surface

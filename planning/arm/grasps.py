@@ -90,7 +90,8 @@ def _make(name, kind, goal, approach, pre_distance, lift, width) -> Grasp:
 
 def cylinder_grasps(obj: Cylinder, *, robot_xy=(0.0, 0.0), surface_z: float | None = None,
                     gripper: GripperSpec = GripperSpec(), sides: int = 5, spread: float = np.radians(60),
-                    spins: int = 4, pre_distance: float = 0.08, lift: float = 0.08) -> list[Grasp]:
+                    spins: int = 4, pre_distance: float = 0.08, lift: float = 0.08,
+                    handle=None, handle_side: float = np.radians(45)) -> list[Grasp]:
     """Top and side grasps of an upright cylinder (its pose's z must point up).
 
     The first top grasp leaves the fingers' heading to the IK (free spin),
@@ -98,6 +99,13 @@ def cylinder_grasps(obj: Cylinder, *, robot_xy=(0.0, 0.0), surface_z: float | No
     on the way down; ``spins`` more top grasps follow with the fingers
     closing along fixed headings (every 180/spins degrees) for the skill to
     try when that happens.
+
+    ``handle``: the horizontal direction a mug's handle points (root frame),
+    when known. A finger that closes on the handle grips the mug too wide to
+    open past it again (the simulated red mug came out 8.7 cm wide in a 9 cm
+    gripper and was carried off). So the top grasps close across the handle's
+    line only, and side grasps come from the body's side away from the
+    handle, within ``handle_side`` of its direction.
     """
     if abs(obj.pose.rotation[2, 2]) < 0.98:
         raise PlanningError(f"{obj.name}: cylinder_grasps needs an upright cylinder (axis within 11 deg of z)")
@@ -110,15 +118,21 @@ def cylinder_grasps(obj: Cylinder, *, robot_xy=(0.0, 0.0), surface_z: float | No
     out = []
     depth = min(gripper.depth, obj.length / 2)
     grip = np.array([c[0], c[1], top - depth])
-    out.append(_make(obj.name, "top", AxisGoal(grip, DOWN), DOWN, pre_distance, lift, width))
-    for k in range(spins):
-        a = np.pi * k / spins
+    if handle is None:
+        out.append(_make(obj.name, "top", AxisGoal(grip, DOWN), DOWN, pre_distance, lift, width))
+        closing = [np.pi * k / spins for k in range(spins)]
+    else:
+        h = np.arctan2(handle[1], handle[0])
+        closing = [h + np.pi / 2, h - np.pi / 2]           # the same line, the wrist either way round
+    for a in closing:
         y = np.array([np.cos(a), np.sin(a), 0.0])          # the closing direction
         rot = frame_with_z(DOWN, x_hint=np.cross(y, DOWN))
         out.append(_make(obj.name, "top", PoseGoal(Pose.from_rotation(grip, rot)), DOWN, pre_distance, lift, width))
     z = max(c[2], bottom + gripper.finger_half_width + 0.01)
     z = min(z, top - gripper.finger_half_width)
     for d in _directions(c[:2], robot_xy, sides, spread):
+        if handle is not None and np.dot(d[:2], handle[:2]) < np.cos(handle_side) * np.linalg.norm(handle[:2]):
+            continue                                       # the palm or a finger would meet the handle
         for up in gripper.side_x:  # x vertical: the fingers close horizontally
             rot = frame_with_z(d, x_hint=[0.0, 0.0, up])
             out.append(_make(obj.name, "side", PoseGoal(Pose.from_rotation([c[0], c[1], z], rot)), d,

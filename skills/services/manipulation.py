@@ -44,6 +44,7 @@ from skills.types import TURN, DebrisRegion, Held, SceneObject, TableEstimate
 DOWN = np.array([0.0, 0.0, -1.0])
 ARM_BASE = (0.06, 0.0)        # the shoulder's plan-view position in the base frame (from the URDF)
 RELEASE = 0.02                # m the fingers open past the held object to let it go on a table
+LET_GO = 0.004                # m the fingers must open past a grip to let go (2 mm a side)
 PLACE_LIFT = 0.003            # m above the surface an object is let go (it settles the rest)
 CLOSE_FORCE = 10.0            # N
 FLAT = 0.05                   # m: objects lower than this may be touched by one set down beside them
@@ -94,8 +95,11 @@ def candidates(motion: Motion, obj: SceneObject, shape, surface: float) -> list[
     millimetres of the object. Side grasps of flat things are dropped.
     """
     out = []
+    handle = {}
+    if obj.symmetry == TURN and isinstance(shape, Cylinder):     # a mug whose handle has been seen
+        handle["handle"] = motion.base_T_table()[:3, :3] @ np.array([np.cos(obj.yaw), np.sin(obj.yaw), 0.0])
     for g in grasps_for(shape, robot_xy=ARM_BASE, surface_z=surface,
-                        gripper=GripperSpec(max_opening=motion.body.gripper_max_width)):
+                        gripper=GripperSpec(max_opening=motion.body.gripper_max_width), **handle):
         if obj.size[2] < FLAT_GRASP and g.kind == "side":
             continue
         low = surface + LOW_GRASP - g.position[2]
@@ -192,6 +196,15 @@ def grasp(motion: Motion, gripper, plan: GraspPlan, token, *, force: float = CLO
         raise Slip(f"the gripper closed on nothing at {_label(obj)} (a slip, or the object is not where it was "
                    f"seen): observe again and retry")
     width = float(gripper.width())
+    if width + LET_GO >= m.body.gripper_max_width:
+        # closed on more than the object's body (a mug's handle, a neighbour) or on too wide a thing:
+        # opening fully might not clear it at the place or the bin; let go here, where it stood
+        _opened(m, gripper, token)
+        m.execute(plan.approach.waypoints[::-1], token, "the back-off", checked=True)
+        raise Slip(f"the gripper closed {width * 100:.1f} cm wide on {_label(obj)}, within "
+                   f"{LET_GO * 1000:.0f} mm of its full {m.body.gripper_max_width * 100:.1f} cm: it could not be "
+                   f"sure to let go of it again (a handle or a neighbour between the fingers, or too wide "
+                   f"an object), so it let go now; look again and grasp it another way")
     m.sync()
     tool = m.tool_pose()
     # the object's own frame (its yaw too: a cylinder's shape has none, a mug's handle has one)

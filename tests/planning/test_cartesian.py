@@ -3,7 +3,7 @@
 import numpy as np
 
 from planning.arm import (IK, AxisGoal, Box, Cylinder, Region, boustrophedon, box_grasps,
-                          cartesian_path, cylinder_grasps, drop_poses, place_poses, upright_box)
+                          PoseGoal, cartesian_path, cylinder_grasps, drop_poses, place_poses, upright_box)
 from planning.failure import Reason
 from planning.geometry import Pose
 
@@ -108,6 +108,22 @@ def test_cylinder_grasp_geometry():
         assert abs(rot[2, 1]) < 1e-9 and abs(rot[2, 2]) < 1e-9  # fingers close horizontally, z level
         assert np.allclose(g.goal.pose.position[:2], [0.6, -0.2])
     assert cylinder_grasps(Cylinder.upright("jar", 0.6, 0.0, 0.72, 0.05, 0.1)) == []  # 10 cm: too wide
+
+
+def test_a_mug_whose_handle_is_known_is_gripped_across_the_handle_line_from_the_side_away_from_it():
+    """Fingers closing on the handle would grip the mug too wide to open past it again: the top grasps
+    close at right angles to the handle only (no free spin), the side grasps come from behind the body."""
+    mug = Cylinder.upright("mug", 0.6, -0.2, 0.72, 0.04, 0.09)
+    handle = np.array([np.cos(0.4), np.sin(0.4), 0.0])
+    grasps = cylinder_grasps(mug, robot_xy=(0.0, 0.0), handle=handle, spread=np.radians(90))
+    tops = [g for g in grasps if g.kind == "top"]
+    assert len(tops) == 2 and all(isinstance(g.goal, PoseGoal) for g in tops)
+    assert all(abs(float(np.dot(g.goal.pose.rotation[:, 1], handle))) < 1e-9 for g in tops)
+    sides = [g for g in grasps if g.kind == "side"]
+    assert sides and all(np.dot(g.approach, handle) >= np.cos(np.radians(45)) - 1e-9 for g in sides)
+    everywhere = [g for g in cylinder_grasps(mug, robot_xy=(0.0, 0.0), spread=np.radians(90)) if g.kind == "side"]
+    assert len(sides) < len(everywhere)      # the approaches on the handle's side are gone
+    assert not [g for g in cylinder_grasps(mug, robot_xy=(0.0, 0.0), handle=-handle) if g.kind == "side"]
 
 
 def test_box_grasps_close_across_the_narrow_side():
