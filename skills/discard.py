@@ -103,7 +103,7 @@ class Discard(WorkerSkill):
             m.move_named("stow", token)
             if self.params.come_back:
                 # back to the side it took the object from (where it stood before, if that was nearer)
-                target = (self.table.pose @ np.array([obj.position[0], obj.position[1], 0.0, 1.0]))[:2]
+                target = self.table.to_map(obj.position)
                 goals = nav.table_goals(self.table.pose, self.table.size, toward=target, name=self.table.name)
                 back = side if moved else here
                 goals.sort(key=lambda g: float(np.hypot(*(g.pose[:2] - back[:2]))))

@@ -144,7 +144,7 @@ class RestoreObject(WorkerSkill):
         would be a guess. Returns ``obj`` as it was when no side shows it.
         """
         perception, name = self.service("perception"), obj.label or obj.id
-        where = (self.table.pose @ np.array([obj.position[0], obj.position[1], 0.0, 1.0]))[:2]
+        where = self.table.to_map(obj.position)
         here = nav.here()
         try:
             goals = nav.table_goals(self.table.pose, self.table.size, toward=where, name=self.table.name)

@@ -61,6 +61,10 @@ class TableEstimate:
     offset: float = 0.0             # distance (m) from the memorised pose; large: re-localise
     detail: Any = field(default=None, repr=False)   # perception.table.Table
 
+    def to_map(self, xy) -> np.ndarray:
+        """The map-frame (x, y) of table-top point ``xy`` (table frame)."""
+        return (self.pose @ np.array([xy[0], xy[1], 0.0, 1.0]))[:2]
+
 
 TURN = 2 * math.pi      # the symmetry of a thing with a handle: its yaw matters over a whole turn
 

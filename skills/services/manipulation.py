@@ -499,7 +499,7 @@ class Reach:
             if error.final:                  # not a matter of where the base stands
                 raise
             reasons = [f"from here: {error}"]
-        target = (self.table.pose @ np.array([point[0], point[1], 0.0, 1.0]))[:2]
+        target = self.table.to_map(point)
         here = self.nav.here()
         goals = [g for g in self.nav.table_goals(self.table.pose, self.table.size, toward=target,
                                                  name=self.table.name)
