@@ -101,14 +101,16 @@ class RestoreObject(WorkerSkill):
         common = dict(progress=self.progress, event=self.event)
         with m.lock:
             m.set_scene(self.table, self.objects)
+            handle_seen = False        # from close, by the handle search: no second look needed
             if obj.target_period == TURN and obj.symmetry != TURN:
                 obj = self._seek_handle(m, nav, obj, token)
-                if obj.symmetry == TURN and in_place(dataclasses.replace(obj, in_place=None),
-                                                     self.params.position_tolerance, tolerance):
+                handle_seen = obj.symmetry == TURN
+                if handle_seen and in_place(dataclasses.replace(obj, in_place=None),
+                                            self.params.position_tolerance, tolerance):
                     self.event(f"{name} is in its place already (its handle shows it turned by less than "
                                f"{self.params.yaw_tolerance:.0f} deg)")
                     return "in place"
-            if _at_place(obj, self.params.position_tolerance):     # so out of place by its yaw alone
+            if not handle_seen and _at_place(obj, self.params.position_tolerance):   # out by its yaw alone
                 # One view's yaw can be far off (a mug's footprint, a carton's top): turning an object
                 # that stood right on that word alone makes it wrong; a second, close look must agree.
                 seen = seen_close(m, self.service("perception"), obj, self.table, token)
