@@ -9,7 +9,10 @@ skill succeeds; so is one at its place but turned, if a second, close
 look sees it within the tolerance after all. A mug whose memorised yaw came
 from its handle, when no view so far showed the handle, is first looked at
 from close and then from up to ``handle_sides`` other table sides until its
-handle shows (else it is turned by a guess, and an event says so). Otherwise: grasp it (driving to the side facing it when
+handle shows (else it is turned by a guess, and an event says so). One
+recognised less surely than ``identify_below`` is first recognised again
+from close: a look-alike that a distant view took for another known object
+goes to its own place (or stays, if it is there). Otherwise: grasp it (driving to the side facing it when
 needed), carry it (driving to the side facing its place when needed), put
 it down there, back off and stow the arm. When it cannot be put at its
 place (the place is taken, out of reach from every side) it is put back
@@ -30,7 +33,8 @@ import numpy as np
 from executive import Status
 from perception.tidy import yaw_error
 from skills._worker import WorkerSkill
-from skills.services.manipulation import CLOSE_FORCE, fetch, free_spots, put, put_first, retreat, seen_close
+from skills.services.manipulation import (CLOSE_FORCE, fetch, free_spots, known_from_close, put, put_first, retreat,
+                                          seen_close)
 from skills.services.motion import MotionError
 from skills.types import TURN, SceneObject, TableEstimate
 
@@ -75,6 +79,10 @@ class RestoreObject(WorkerSkill):
         """Squeeze force of the gripper, newtons."""
         handle_sides: int = 2
         """Other table sides a mug whose handle no view showed is looked at from before it is turned."""
+        identify_below: float = 0.3
+        """An object recognised less surely than this is recognised again from close before anything
+        else; a close look at least this sure, and surer, that names another known object sends it to
+        that one's place (look-alikes: two cans whose labels a distant view swaps). 0: never."""
 
     inputs = {"object": SceneObject, "table": TableEstimate, "objects": list[SceneObject]}
     outputs = {"object": SceneObject, "objects": list[SceneObject]}
@@ -84,6 +92,7 @@ class RestoreObject(WorkerSkill):
 
     def start(self) -> None:
         self.obj, self.table, self.objects = self.read("object"), self.read("table"), self.read("objects")
+        self.given = self.obj                          # self.obj becomes another known one if a close look says so
         self.left: SceneObject | None = None          # where the object was set down, if not at its place
         super().start()
 
@@ -101,6 +110,12 @@ class RestoreObject(WorkerSkill):
         common = dict(progress=self.progress, event=self.event)
         with m.lock:
             m.set_scene(self.table, self.objects)
+            if obj.confidence < self.params.identify_below:
+                obj = self.obj = self._identified(m, obj, token)
+                name = obj.label
+                if in_place(obj, self.params.position_tolerance, tolerance):
+                    self.event(f"{name} is in its place already")
+                    return "in place"
             handle_seen = False        # from close, by the handle search: no second look needed
             if obj.target_period == TURN and obj.symmetry != TURN:
                 obj = self._seek_handle(m, nav, obj, token)
@@ -136,6 +151,20 @@ class RestoreObject(WorkerSkill):
             retreat(m, token)
         self.event(f"{name} restored", at=[round(float(v), 3) for v in target])
         return "restored"
+
+    def _identified(self, m, obj: SceneObject, token) -> SceneObject:
+        """``obj`` as another known object, when a close look recognises it as that one surely and
+        more surely than the view that named it; else ``obj``."""
+        seen = known_from_close(m, self.service("perception"), obj, self.table, token,
+                                min_confidence=self.params.identify_below)
+        if seen is None or seen.label == obj.label or seen.target is None or seen.confidence <= obj.confidence:
+            return obj
+        self.event(f"{obj.label} ({obj.id}) is {seen.label} from close up (confidence {seen.confidence:.2f}, "
+                   f"against {obj.confidence:.2f}): it goes to {seen.label}'s place", was=obj.label,
+                   now=seen.label)
+        return dataclasses.replace(obj, position=seen.position, label=seen.label, likelihood=seen.likelihood,
+                                   confidence=seen.confidence, target=seen.target,
+                                   target_period=seen.target_period, in_place=seen.in_place)
 
     def _seek_handle(self, m, nav, obj: SceneObject, token) -> SceneObject:
         """``obj`` with the heading its handle gives, looked for from here, then from other table sides.
@@ -190,6 +219,8 @@ class RestoreObject(WorkerSkill):
         if result == "restored":
             x, y, yaw = self.obj.target
             self._moved(dataclasses.replace(self.obj, position=(x, y), yaw=yaw, in_place=True))
+        elif self.obj is not self.given:                # identified from close as the known one at its place
+            self._moved(self.obj)
         return Status.SUCCESS
 
     def _moved(self, now: SceneObject) -> None:

@@ -184,6 +184,7 @@ def scene_objects(services, seed: int | None = None) -> list[SceneObject]:
         in_place = None
         out.append(SceneObject(f"obj{k}", (float(x), float(y)), float(yaw), tuple(float(v) for v in item.size),
                                shape, label=o.name if known else None, likelihood=1.0 if known else 0.0,
+                               confidence=1.0 if known else 0.0,
                                material=o.material, burnable=o.burnable if not known else None,
                                target=tuple(target) if target is not None else None, in_place=in_place))
     return out

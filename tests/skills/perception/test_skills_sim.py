@@ -354,3 +354,30 @@ def test_discard_keeps_a_known_object_a_close_look_recognises_and_hands_it_back_
     truth = world.ground_truth()
     assert truth.objects and all(np.allclose(o.pose, before[o.name]) for o in truth.objects)   # nothing moved
     assert learned.sim.truth()["held"] is None
+
+
+def test_restore_object_recognises_an_unsure_object_from_close_and_leaves_a_look_alike_at_its_own_place(learned):
+    """A known object a distant view named, unsurely, as another known one (look-alikes swap labels): the close
+    look before anything moves recognises it as itself, at its own place, so it is left there and ``object``
+    and ``objects`` say what it is; carried to the other's place, it would have been put on top of that one."""
+    outcome, bb, entries = run(learned, RECOGNISE)
+    assert outcome.result == "success", failures(entries)
+    sure = sorted((o for o in bb["objects"] if o.known and not o.partial), key=lambda o: -o.confidence)
+    this, other = sure[0], sure[1]
+    as_other = replace(this, label=other.label, target=other.target, target_period=other.target_period,
+                       confidence=0.05, in_place=False)
+    objects = [as_other if o.id == this.id else o for o in bb["objects"]]
+    world = learned.sim.holder.world
+    before = {o.name: o.pose.copy() for o in world.ground_truth().objects}
+    from skills.restore_object import RestoreObject
+
+    outcome, after, entries = run_skills(learned, BLACKBOARD + "root:\n  restore_object\n",
+                                         {**skills(), "restore_object": RestoreObject},
+                                         blackboard={"object": as_other, "objects": objects, "table": bb["table"]})
+    assert outcome.result == "success", failures(entries)
+    events = [e["message"] for e in entries if e["kind"] == "event"]
+    assert any(m.startswith(f"{other.label} ({this.id}) is {this.label} from close up") for m in events), events
+    assert (after["object"].label, after["object"].target) == (this.label, this.target)
+    assert [o for o in after["objects"] if o.id == this.id] == [after["object"]]
+    truth = world.ground_truth()
+    assert all(np.allclose(o.pose, before[o.name]) for o in truth.objects)         # nothing moved
