@@ -42,6 +42,7 @@ FINGER_BAND = (-0.05, 0.01)     # finger pads along the tool z axis, relative to
 FINGER_WIDTH = 0.016
 RELEASE_MARGIN = 0.002          # the fingers must open this much past the object to let go (1 mm a side)
 THROW_SPEED = 0.05              # slower than this is a place, not a throw
+SETTLE = 0.002                  # m: an object let go this little below a surface is on it (rounding)
 VACUUM_RADIUS = 0.02            # nozzle mouth radius plus suction reach, metres
 VACUUM_HEIGHT = 0.02            # mouth at most this high above the table surface
 
@@ -135,6 +136,8 @@ def landing(world, start: np.ndarray, velocity: np.ndarray, radius: float):
     def crossing(z_level):
         # solve start_z + vz t - g t^2 / 2 = z_level for the descending root
         a, b, c = -GRAVITY / 2, velocity[2], start[2] - z_level
+        if -SETTLE <= c < 0:
+            c = 0.0         # let go standing on that surface, a rounding error below it: not under it
         disc = b * b - 4 * a * c
         if disc < 0:
             return None

@@ -35,7 +35,7 @@ from planning.arm import (AxisGoal, Cylinder, Grasp, PoseGoal, Region, boustroph
                           place_poses)
 from planning.arm.grasps import GripperSpec
 from planning.geometry import Pose, frame_with_z
-from skills.services.motion import (NOZZLE, TOOL, Motion, MotionError, Placed, failure, object_name, object_shape,
+from skills.services.motion import (NOZZLE, POLL, TOOL, Motion, MotionError, Placed, failure, object_name, object_shape,
                                     se2)
 from skills.services.navigation import NavigationError
 from skills.services.perception import PerceptionError
@@ -71,6 +71,19 @@ def _label(obj: SceneObject) -> str:
 
 def _opened(motion: Motion, gripper, token, width: float | None = None) -> None:
     motion.wait(gripper.open(width), token)
+    motion.sync()
+
+
+def _let_go(motion: Motion, gripper, token, held: float, opening: float | None = None) -> None:
+    """Open (to ``opening``, default fully) and wait until the fingers stand ``LET_GO`` past the
+    ``held`` width: an open counts as done 2 mm short of its goal, where a grip near the full opening
+    still touches the object, and a move started then would carry it off."""
+    _opened(motion, gripper, token, opening)
+    goal = motion.body.gripper_max_width if opening is None else opening
+    deadline = motion.clock.now() + 1.0
+    while gripper.width() < min(held + LET_GO, goal - 0.0005) and motion.clock.now() < deadline:
+        token.raise_if_cancelled()
+        motion.clock.sleep(POLL)
     motion.sync()
 
 
@@ -199,7 +212,7 @@ def grasp(motion: Motion, gripper, plan: GraspPlan, token, *, force: float = CLO
     if width + LET_GO >= m.body.gripper_max_width:
         # closed on more than the object's body (a mug's handle, a neighbour) or on too wide a thing:
         # opening fully might not clear it at the place or the bin; let go here, where it stood
-        _opened(m, gripper, token)
+        _let_go(m, gripper, token, width)
         m.execute(plan.approach.waypoints[::-1], token, "the back-off", checked=True)
         raise Slip(f"the gripper closed {width * 100:.1f} cm wide on {_label(obj)}, within "
                    f"{LET_GO * 1000:.0f} mm of its full {m.body.gripper_max_width * 100:.1f} cm: it could not be "
@@ -291,7 +304,7 @@ def place(motion: Motion, gripper, held: Held, plan: PlacePlan, token) -> None:
     m.execute(plan.path.waypoints, token, "the move above the place")
     m.execute(plan.down.waypoints, token, "the set-down", checked=True)
     name = m.held
-    _opened(m, gripper, token, min(held.width + RELEASE, m.body.gripper_max_width))
+    _let_go(m, gripper, token, held.width, min(held.width + RELEASE, m.body.gripper_max_width))
     m.detach()
     m.placed[held.object.id] = Placed(plan.target)
     back = m.line(m.q(), m.tool_pose().position + plan.place.retreat,
@@ -321,7 +334,7 @@ def drop(motion: Motion, gripper, held: Held, rim: np.ndarray, token, *, clearan
         raise MotionError(failure(results, f"hold {_label(held.object)} over the bin"))
     m.execute(path.waypoints, token, "the move over the bin")
     name = m.held
-    _opened(m, gripper, token)
+    _let_go(m, gripper, token, held.width)
     m.detach()
     m.model.remove_obstacle(name)          # it is in the bin now, below the rim
     m.placed[held.object.id] = Placed(None)

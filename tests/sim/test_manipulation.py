@@ -188,3 +188,16 @@ def test_an_object_let_go_over_another_stands_on_it():
     # on the plate's flat centre (its bottom is 1.5 * 3 mm thick), not on the table top
     assert truth.pose[2, 3] == pytest.approx(0.72 + 0.0045, abs=1e-3)
     assert truth.table == "table" and not truth.held
+
+
+def test_an_object_let_go_a_rounding_error_below_the_top_stands_on_it(can_world):
+    """Let go without being lifted (a grasp given up), an object's base can sit a rounding error below the
+    top: it stays where it stood (it used to fall through the table to the floor)."""
+    pose = can_world.object_pose("cola_can").copy()
+    assert pose[2, 3] == pytest.approx(0.72)
+    pose[2, 3] -= 1e-9
+    can_world.set_pose("cola_can", pose, held=True)
+    can_world.release("cola_can", np.zeros(3))
+    truth = can_world.ground_truth().object("cola_can")
+    assert truth.table == "table" and truth.pose[2, 3] == pytest.approx(0.72)
+    assert np.allclose(truth.pose[:2, 3], pose[:2, 3])
