@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import json
 import sys
 import time
 from dataclasses import replace
@@ -37,6 +36,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from figures import write_json  # noqa: E402
 from hardware.sim import generate  # noqa: E402
 from hardware.sim.world import World  # noqa: E402
 from perception.frame import Frame  # noqa: E402
@@ -155,10 +155,7 @@ def main(argv=None) -> int:
     result = run(list(range(args.seed, args.seed + n)), args.verbose)
     print(table(result))
     if args.json:
-        tmp = args.json.with_suffix(args.json.suffix + ".part")
-        tmp.write_text(json.dumps(result, indent=2))
-        tmp.replace(args.json)
-        print(f"wrote {args.json}")
+        write_json(args.json, result)
     return 0
 
 

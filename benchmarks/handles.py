@@ -25,7 +25,6 @@ added with the default); the median for the rim; the default rim, 1 cm gap.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from dataclasses import replace
@@ -36,6 +35,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from figures import write_json  # noqa: E402
 from hardware.sim import catalogue  # noqa: E402
 from hardware.sim.scene import Scene  # noqa: E402
 from hardware.sim.world import World  # noqa: E402
@@ -158,10 +158,7 @@ def main(argv=None) -> int:
         default = result["variants"]["default"]
         print("\n".join(["  missed: " + m for m in default["misses"]] + ["  false: " + m for m in default["false_views"]]))
     if args.json:
-        tmp = args.json.with_suffix(args.json.suffix + ".part")
-        tmp.write_text(json.dumps(result, indent=2))
-        tmp.replace(args.json)
-        print(f"wrote {args.json}")
+        write_json(args.json, result)
     return 0
 
 

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import statistics
 import sys
@@ -40,6 +39,7 @@ from threadpoolctl import threadpool_limits
 sys.path.insert(0, str(Path(__file__).parent))
 
 import recognition as bench  # noqa: E402  (the staging helpers)
+from figures import write_json  # noqa: E402
 
 from hardware.sim import catalogue, generate  # noqa: E402
 from hardware.sim.world import World  # noqa: E402
@@ -195,10 +195,7 @@ def main(argv=None) -> int:
     print(f"Goal <= {GOAL_MS:.0f} ms total (median): " + ", ".join(
         f"{n} {'met' if ok else 'not met'}" for n, ok in r["goal_met"].items()))
     if args.json:
-        tmp = args.json.with_suffix(args.json.suffix + ".part")
-        tmp.write_text(json.dumps(r, indent=2))
-        tmp.replace(args.json)
-        print(f"wrote {args.json}")
+        write_json(args.json, r)
     return 0
 
 

@@ -86,6 +86,8 @@ from perception.recognition import Matching, Recognizer, Views
 from perception.table import detect_table
 from perception.texture import Codebook
 
+from figures import write_json
+
 LOCATIONS = (1, 2, 3, 4, 5)
 STAGE_TABLE = "grey_table"          # where single objects are shown
 CROP_PAD = 28                       # colour pixels kept around an object (SIFT's reach)
@@ -1140,10 +1142,7 @@ def _write(results: dict, args) -> int:
         for p in plots(results, args.plots):
             print(f"wrote {p}")
     if args.json:
-        tmp = args.json.with_suffix(args.json.suffix + ".part")
-        tmp.write_text(json.dumps(results, indent=2))
-        tmp.replace(args.json)
-        print(f"wrote {args.json}")
+        write_json(args.json, results)
     return 0
 
 
