@@ -116,9 +116,9 @@ class Discard(WorkerSkill):
                                 min_confidence=self.params.known_confidence)
         if seen is None:
             return
-        verdict, twin = close_look_says(seen, obj, self.objects)
+        twin = twin_of(seen, obj, self.objects)
         said = f"{obj.id} looks like the known {seen.label} from close up (confidence {seen.confidence:.2f})"
-        if verdict == "unsure":
+        if twin is not None:
             raise MotionError(f"{said}, but {twin.id} on the table was taken for {seen.label}: not thrown away; "
                               f"observe both again", final=True)
         self.known = dataclasses.replace(seen, id=obj.id)
@@ -153,18 +153,13 @@ class Discard(WorkerSkill):
         return Status.SUCCESS
 
 
-def close_look_says(seen: SceneObject | None, obj: SceneObject,
-                    objects: list[SceneObject]) -> tuple[str, SceneObject | None]:
-    """What a close look that recognised rubbish ``obj`` as ``seen`` (None: nothing known) means.
+def twin_of(seen: SceneObject, obj: SceneObject, objects: list[SceneObject]) -> SceneObject | None:
+    """The other object in ``objects`` that carries the label a close look gave rubbish ``obj``, if any.
 
-    ("rubbish", None): throw it away. ("known", None): it is the known object
-    ``seen.label``. ("unsure", twin) when another object in ``objects`` (its
-    *twin*) carries that label: one of the two recognitions is wrong, and
-    neither is thrown away on that. (Overruling the close look when the twin
-    stood at the label's place, recognised more surely, threw a known brick
-    away in both runs of the seed where it came into play.)
+    With none, ``obj`` is that known object. With one, one of the two
+    recognitions is wrong, and neither is thrown away on that. (Overruling the
+    close look when the twin stood at the label's place, recognised more
+    surely, threw a known brick away in both runs of the seed where it came
+    into play.)
     """
-    if seen is None:
-        return "rubbish", None
-    twin = next((o for o in objects if o.label == seen.label and o.id != obj.id), None)
-    return ("known", None) if twin is None else ("unsure", twin)
+    return next((o for o in objects if o.label == seen.label and o.id != obj.id), None)
