@@ -13,7 +13,9 @@ too (the fingers close symmetrically round the tool point, as the servo
 closes them step by step). An optional ``slip_probability`` adds random
 failures on top of the geometric ones.
 
-**Release.** Opening the fingers past the object's width lets go. The
+**Release.** Opening the fingers ``RELEASE_MARGIN`` past the object's width
+lets go, or opening them fully past it (a grip near the full opening has
+no margin left, and fingers at their stop squeeze nothing). The
 object flies from where it was with the tool's velocity (zero for a gentle
 place) and gravity; the first surface its centre crosses decides where it
 ends: inside a bin's opening (less the object's own radius) it is in the
@@ -50,7 +52,8 @@ VACUUM_HEIGHT = 0.02            # mouth at most this high above the table surfac
 class Hand:
     """Gripper state in the world: what is held, and the tool's previous pose for its velocity."""
 
-    def __init__(self):
+    def __init__(self, full_opening: float):
+        self.full_opening = full_opening        # m between the fingers at their stop
         self.held: str | None = None
         self.grip: np.ndarray | None = None     # object pose in the TCP frame
         self.width: float | None = None         # held object's width between the fingers
@@ -65,7 +68,7 @@ class Hand:
         self._tcp_prev = tcp.copy()
         if self.held is not None:
             world.set_pose(self.held, tcp @ self.grip, held=True)
-            if opening > self.width + RELEASE_MARGIN:
+            if opening > min(self.width + RELEASE_MARGIN, max(self.width, self.full_opening - 1e-4)):
                 name = self.held
                 self.held, self.grip, self.width = None, None, None
                 world.release(name, self.velocity)

@@ -144,7 +144,7 @@ class World:
         self._robot_ids = {shape.link: self._entity(shape.link, "robot", None, "robot")
                            for shape in self.robot.shapes if shape.link not in UNSEEN_LINKS}
         self.base = SimBase(self, scene.base)
-        self.hand = Hand()
+        self.hand = Hand(2.0 * self.robot.upper["gripper_finger_joint"])
         self.vacuum = SimVacuum(self)
         self.camera = SimCamera(self, color_size, color_visibility=color_visibility)
         self.laser = SimLaser(self)

@@ -45,6 +45,7 @@ DOWN = np.array([0.0, 0.0, -1.0])
 ARM_BASE = (0.06, 0.0)        # the shoulder's plan-view position in the base frame (from the URDF)
 RELEASE = 0.02                # m the fingers open past the held object to let it go on a table
 LET_GO = 0.004                # m the fingers must open past a grip to let go (2 mm a side)
+LET_GO_WITHIN = 1.0           # s for the fingers to open past a grip, or the open has failed
 PLACE_LIFT = 0.003            # m above the surface an object is let go (it settles the rest)
 CLOSE_FORCE = 10.0            # N
 FLAT = 0.05                   # m: objects lower than this may be touched by one set down beside them
@@ -80,11 +81,19 @@ def _let_go(motion: Motion, gripper, token, held: float, opening: float | None =
     still touches the object, and a move started then would carry it off."""
     _opened(motion, gripper, token, opening)
     goal = motion.body.gripper_max_width if opening is None else opening
-    deadline = motion.clock.now() + 1.0
-    while gripper.width() < min(held + LET_GO, goal - 0.0005) and motion.clock.now() < deadline:
+    clear = min(held + LET_GO, goal - 0.0005)
+    deadline = motion.clock.now() + LET_GO_WITHIN
+    while gripper.width() < clear and motion.clock.now() < deadline:
         token.raise_if_cancelled()
         motion.clock.sleep(POLL)
     motion.sync()
+    width = gripper.width()
+    if width < clear:
+        # whatever it gripped is still between the fingers: moving on would carry it off or fling it
+        raise MotionError(f"the gripper did not open past its grip: {width * 100:.1f} cm between the fingers "
+                          f"{LET_GO_WITHIN:.0f} s after the open, {held * 100:.1f} cm gripped; the object may "
+                          f"still be in the hand, so the arm stays where it is: check the fingers (something "
+                          f"caught, a servo fault: `tablebot hw diagnostics`) and free them", final=True)
 
 
 # ------------------------------------------------------------------ grasp

@@ -201,3 +201,17 @@ def test_an_object_let_go_a_rounding_error_below_the_top_stands_on_it(can_world)
     truth = can_world.ground_truth().object("cola_can")
     assert truth.table == "table" and truth.pose[2, 3] == pytest.approx(0.72)
     assert np.allclose(truth.pose[:2, 3], pose[:2, 3])
+
+
+def test_a_grip_near_the_full_opening_is_let_go_when_the_fingers_open_fully(can_world):
+    """A grip within the release margin of the full opening (a mug across its handle, a box across a
+    corner) has no margin left to open into: fingers at their stop let go of it all the same."""
+    can = grasp_can(can_world)
+    hand = can_world.hand
+    hand.width = hand.full_opening - 0.001            # as if the can were 8.9 cm wide between the fingers
+    set_fingers(can_world, hand.full_opening / 2 - 0.0004)   # not at the stop yet: still held
+    assert hand.held == "cola_can"
+    set_fingers(can_world, hand.full_opening / 2)
+    truth = can_world.ground_truth().object("cola_can")
+    assert hand.held is None and not truth.held and truth.table == "table"
+    assert np.allclose(truth.pose[:2, 3], can[:2], atol=0.003)
