@@ -83,6 +83,7 @@ class Settings:
     height_tolerance: float = 0.015              # m: an object this much taller or shorter is another one
     recall_confidence: float = 0.3               # known sightings at least this sure are remembered...
     recall_window: float = 120.0                 # ...for this long (s), for views that see the object badly
+    placed_window: float = 900.0                 # s a known object surely seen at its place is not also elsewhere
 
 
 class PerceptionError(Exception):
@@ -106,6 +107,7 @@ class Perception:
         self._material_map = None
         self._heft_model = None
         self._sightings: list[Sighting] = []
+        self._placed: dict[tuple[str, str], Sighting] = {}   # (table, label): last sure sighting at its place
 
     # -- the sensor head --------------------------------------------------------------
 
@@ -225,6 +227,7 @@ class Perception:
             for k, obj in enumerate(found):
                 obj.meta["stamp"] = observation.stamp       # which observation its masks belong to
                 obj.meta["partial"] = partial(obj, frame)   # cut by the image border
+                obj.meta["table_pose"] = table.pose         # where the table frame stood in this observation
                 out.append(scene_object(f"obj{k + 1}", obj))
             return out
 
@@ -270,6 +273,8 @@ class Perception:
             for i, obj in enumerate(objects):
                 other = ~height_fits(obj.size[2], [heights.get(n) for n in names], self.settings.height_tolerance)
                 choice[i, other], verdicts[i, other] = -np.inf, 0.0
+            for i, j in self._taken(observation, objects, names, table):
+                choice[i, j], verdicts[i, j] = -np.inf, 0.0
             threshold = self.settings.matching.unknown_threshold
             labels, confidences = assign(choice, verdicts, threshold)
             for i, obj in enumerate(objects):       # partly out of view: whatever it looks like, look again
@@ -281,13 +286,47 @@ class Perception:
                                         float(verdicts[i].max(initial=0.0)),
                                         confidence=c, target=None, in_place=None)
                     for i, (obj, j, c) in enumerate(zip(objects, labels, confidences))]
-            seen = self._recall(seen, observation.stamp, table)
-            return self.place(seen, self.db.layout(table))
+            seen = self.place(self._recall(seen, observation.stamp, table), self.db.layout(table))
+            s = self.settings
+            for o in seen:
+                if o.target is not None and o.confidence >= s.recall_confidence and \
+                        math.dist(o.position, o.target[:2]) <= s.position_tolerance:
+                    self._placed[(table, o.label)] = Sighting(observation.stamp, table, o.label,
+                                                              tuple(o.position), o.confidence, _reach(o))
+            return seen
+
+    def _taken(self, observation: Observation, objects: Sequence[SceneObject], names: list[str],
+               table: str) -> list[tuple[int, int]]:
+        """(object, learned object) pairs ruled out: a known object a view surely saw at its place in the
+        last ``placed_window`` s is not also elsewhere.
+
+        One view sees only part of the table: a grey spray cap seen where the
+        grey cup's place is out of view looks most like the cup, and would be
+        carried to the cup's place, onto the cup. The robot moves nothing that
+        stands at its place, so such a sighting holds until a view sees the
+        place empty (the object was moved by someone else). "Elsewhere" is
+        beyond both footprints from that sighting: a long box seen split in
+        two keeps its name on both halves.
+        """
+        s = self.settings
+        self._placed = {k: g for k, g in self._placed.items() if 0.0 <= observation.stamp - g.stamp <= s.placed_window}
+        out = []
+        for j, name in enumerate(names):
+            g = self._placed.get((table, name))
+            if g is None:
+                continue
+            apart = [math.dist(o.position, g.position) > s.association + g.reach + _reach(o) for o in objects]
+            if all(apart) and objects and _seen_empty(observation, objects, g.position):
+                del self._placed[(table, name)]
+                continue
+            out += [(i, j) for i, far in enumerate(apart) if far]
+        return out
 
     def forget(self) -> None:
         """Forget where known objects were seen (the scene or the learned names changed)."""
         with self._lock:
             self._sightings.clear()
+            self._placed.clear()
 
     def _recall(self, seen: list[SceneObject], stamp: float, table: str) -> list[SceneObject]:
         """Unknown objects standing where a recent view surely saw a known one take its label.
@@ -495,6 +534,7 @@ class Perception:
             if not observations:
                 raise PerceptionError("learn_table needs at least one observation of the tidy table")
             self._sightings.clear()             # the names may change
+            self._placed.clear()
             first = None
             for obs in observations:
                 first = detect_table(self.frame(obs).cloud, self.settings.method, Constraint())
@@ -625,6 +665,29 @@ class Sighting:
     label: str
     position: tuple[float, float]
     confidence: float
+    reach: float = 0.0              # m from its centre to its footprint's corners
+
+
+def _reach(obj: SceneObject) -> float:
+    """How far an object's footprint reaches from its centre (half its diagonal), m."""
+    return 0.5 * math.hypot(obj.size[0], obj.size[1])
+
+
+def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tuple[float, float]) -> bool:
+    """Does this view show the table-frame point ``xy`` bare: inside the colour image, and hidden by
+    none of its objects (none of which stands there)?"""
+    table_pose = objects[0].detail.meta.get("table_pose")
+    if table_pose is None:
+        return False
+    frame = observation.detail
+    local = np.linalg.inv(frame.color_pose) @ (table_pose @ np.array([xy[0], xy[1], 0.0, 1.0]))
+    if local[2] <= 0:
+        return False
+    k = frame.color_intrinsics
+    u, v = int(k.fx * local[0] / local[2] + k.cx), int(k.fy * local[1] / local[2] + k.cy)
+    if not (0 <= u < k.width and 0 <= v < k.height):
+        return False
+    return not any(o.detail.color_mask is not None and o.detail.color_mask[v, u] for o in objects)
 
 
 @dataclass

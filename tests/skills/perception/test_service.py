@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -184,3 +185,59 @@ def test_an_object_a_recent_view_surely_knew_keeps_its_name_when_seen_badly():
     assert p._recall([_seen("a", (0.1, 0.2))], 30.0, "other")[0].label is None
     assert p._recall([_seen("a", (0.2, 0.2))], 30.0, "t")[0].label is None
     assert p._recall([_seen("a", (0.1, 0.2))], 10.0 + p.settings.recall_window + 1.0, "t")[0].label is None
+
+
+def _looking_down(stamp: float):
+    """An observation whose colour camera looks straight down at the table frame's origin from 1 m
+    (table frame = map frame): table point (x, y) is at pixel (320 + 500 x, 240 - 500 y)."""
+    from types import SimpleNamespace
+    pose = np.eye(4)
+    pose[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]
+    pose[2, 3] = 1.0
+    k = SimpleNamespace(fx=500.0, fy=500.0, cx=320.0, cy=240.0, width=640, height=480)
+    return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(color_pose=pose, color_intrinsics=k))
+
+
+def _in_view(id_, xy, label=None, confidence=0.0):
+    o = _seen(id_, xy, label, confidence)
+    mask = np.zeros((480, 640), bool)
+    u, v = int(320 + 500 * xy[0]), int(240 - 500 * xy[1])
+    mask[max(v - 15, 0):v + 15, max(u - 15, 0):u + 15] = True
+    o.detail.meta["table_pose"] = np.eye(4)
+    o.detail.color_mask = mask
+    return o
+
+
+def test_a_known_object_surely_seen_at_its_place_is_not_also_elsewhere():
+    from skills.services.perception import Perception, Settings, Sighting
+
+    p = Perception.__new__(Perception)            # _taken needs only settings and its memory
+    p.settings, p._placed = Settings(), {("t", "cup"): Sighting(10.0, "t", "cup", (0.10, 0.20), 0.8, 0.05)}
+    names = ["mug", "cup"]
+    # a look-alike 40 cm away may not be the cup; one beside the place (the cup itself, seen split or
+    # shifted: within both footprints) may, and any object may be the mug
+    objects = [_in_view("obj1", (-0.30, 0.20)), _in_view("obj2", (0.16, 0.24))]
+    assert p._taken(_looking_down(20.0), objects, names, "t") == [(0, 1)]
+    assert p._taken(_looking_down(20.0), objects, names, "other") == []
+    # long after, the cup's sighting no longer holds
+    assert p._taken(_looking_down(10.0 + p.settings.placed_window + 1.0), objects[:1], names, "t") == []
+    assert not p._placed
+
+
+def test_a_place_seen_empty_frees_its_objects_name():
+    from skills.services.perception import Perception, Settings, Sighting
+
+    p = Perception.__new__(Perception)
+    p.settings = Settings()
+    cup = Sighting(10.0, "t", "cup", (0.10, 0.20), 0.8, 0.05)
+    # the place out of view (x = 0.7 is beyond the image's right edge): the cup's name stays taken
+    p._placed = {("t", "cup"): dataclasses.replace(cup, position=(0.70, 0.20))}
+    assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t") == [(0, 0)]
+    # the place hidden behind an object of this view: still taken
+    p._placed = {("t", "cup"): cup}
+    hiding = _in_view("obj2", (-0.30, 0.20))
+    hiding.detail.color_mask[240 - 100, 320 + 50] = True
+    assert p._taken(_looking_down(20.0), [hiding], ["cup"], "t") == [(0, 0)]
+    # the place in view and bare: the cup was moved by someone; the look-alike may be it
+    assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t") == []
+    assert not p._placed
