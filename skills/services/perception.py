@@ -274,7 +274,7 @@ class Perception:
                 other = ~height_fits(obj.size[2], [heights.get(n) for n in names], self.settings.height_tolerance)
                 choice[i, other], verdicts[i, other] = -np.inf, 0.0
             for i, j in self._taken(observation, objects, names, table):
-                choice[i, j], verdicts[i, j] = -np.inf, 0.0
+                verdicts[i, j] = 0.0          # ruled out, as surely as anything unlike it (choice stays: seen)
             threshold = self.settings.matching.unknown_threshold
             labels, confidences = assign(choice, verdicts, threshold)
             for i, obj in enumerate(objects):       # partly out of view: whatever it looks like, look again
@@ -673,21 +673,23 @@ def _reach(obj: SceneObject) -> float:
     return 0.5 * math.hypot(obj.size[0], obj.size[1])
 
 
-def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tuple[float, float]) -> bool:
-    """Does this view show the table-frame point ``xy`` bare: inside the colour image, and hidden by
-    none of its objects (none of which stands there)?"""
+def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tuple[float, float],
+                margin: int = 8) -> bool:
+    """Does this view show the table-frame point ``xy`` bare: inside the TOF image (objects are found
+    in its cloud; the colour camera sees wider), clear of its border, and hidden by none of the
+    view's objects (none of which stands there)?"""
     table_pose = objects[0].detail.meta.get("table_pose")
     if table_pose is None:
         return False
     frame = observation.detail
-    local = np.linalg.inv(frame.color_pose) @ (table_pose @ np.array([xy[0], xy[1], 0.0, 1.0]))
+    local = np.linalg.inv(frame.tof_pose) @ (table_pose @ np.array([xy[0], xy[1], 0.0, 1.0]))
     if local[2] <= 0:
         return False
-    k = frame.color_intrinsics
+    k = frame.tof_intrinsics
     u, v = int(k.fx * local[0] / local[2] + k.cx), int(k.fy * local[1] / local[2] + k.cy)
-    if not (0 <= u < k.width and 0 <= v < k.height):
+    if not (margin <= u < k.width - margin and margin <= v < k.height - margin):
         return False
-    return not any(o.detail.color_mask is not None and o.detail.color_mask[v, u] for o in objects)
+    return not any(o.detail.tof_mask[v, u] for o in objects)
 
 
 @dataclass

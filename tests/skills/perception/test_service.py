@@ -188,23 +188,23 @@ def test_an_object_a_recent_view_surely_knew_keeps_its_name_when_seen_badly():
 
 
 def _looking_down(stamp: float):
-    """An observation whose colour camera looks straight down at the table frame's origin from 1 m
-    (table frame = map frame): table point (x, y) is at pixel (320 + 500 x, 240 - 500 y)."""
+    """An observation whose TOF camera looks straight down at the table frame's origin from 1 m (table
+    frame = map frame): table point (x, y) is at TOF pixel (88 + 100 x, 72 - 100 y)."""
     from types import SimpleNamespace
     pose = np.eye(4)
     pose[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]
     pose[2, 3] = 1.0
-    k = SimpleNamespace(fx=500.0, fy=500.0, cx=320.0, cy=240.0, width=640, height=480)
-    return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(color_pose=pose, color_intrinsics=k))
+    k = SimpleNamespace(fx=100.0, fy=100.0, cx=88.0, cy=72.0, width=176, height=144)
+    return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(tof_pose=pose, tof_intrinsics=k))
 
 
 def _in_view(id_, xy, label=None, confidence=0.0):
     o = _seen(id_, xy, label, confidence)
-    mask = np.zeros((480, 640), bool)
-    u, v = int(320 + 500 * xy[0]), int(240 - 500 * xy[1])
-    mask[max(v - 15, 0):v + 15, max(u - 15, 0):u + 15] = True
+    mask = np.zeros((144, 176), bool)
+    u, v = int(88 + 100 * xy[0]), int(72 - 100 * xy[1])
+    mask[max(v - 3, 0):v + 4, max(u - 3, 0):u + 4] = True
     o.detail.meta["table_pose"] = np.eye(4)
-    o.detail.color_mask = mask
+    o.detail.tof_mask = mask
     return o
 
 
@@ -230,13 +230,13 @@ def test_a_place_seen_empty_frees_its_objects_name():
     p = Perception.__new__(Perception)
     p.settings = Settings()
     cup = Sighting(10.0, "t", "cup", (0.10, 0.20), 0.8, 0.05)
-    # the place out of view (x = 0.7 is beyond the image's right edge): the cup's name stays taken
-    p._placed = {("t", "cup"): dataclasses.replace(cup, position=(0.70, 0.20))}
+    # the place out of view (x = 0.9 is beyond the image's right edge): the cup's name stays taken
+    p._placed = {("t", "cup"): dataclasses.replace(cup, position=(0.90, 0.20))}
     assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t") == [(0, 0)]
     # the place hidden behind an object of this view: still taken
     p._placed = {("t", "cup"): cup}
     hiding = _in_view("obj2", (-0.30, 0.20))
-    hiding.detail.color_mask[240 - 100, 320 + 50] = True
+    hiding.detail.tof_mask[72 - 20, 88 + 10] = True
     assert p._taken(_looking_down(20.0), [hiding], ["cup"], "t") == [(0, 0)]
     # the place in view and bare: the cup was moved by someone; the look-alike may be it
     assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t") == []

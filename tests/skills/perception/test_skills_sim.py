@@ -381,3 +381,62 @@ def test_restore_object_recognises_an_unsure_object_from_close_and_leaves_a_look
     assert [o for o in after["objects"] if o.id == this.id] == [after["object"]]
     truth = world.ground_truth()
     assert all(np.allclose(o.pose, before[o.name]) for o in truth.objects)         # nothing moved
+
+
+def test_a_look_alike_far_from_a_known_object_seen_at_its_place_is_not_that_object(tmp_path):
+    """A red jar looks like the learned red cup (colour, texture, height within 1 cm). Seen while the
+    cup's place is out of view, it was the cup, and restore_object carried it onto the cup. With the
+    cup just seen at its place, the jar is rubbish; once a view shows the place bare (the cup moved by
+    someone), the name is free again and the cup is recognised where it now stands."""
+    from hardware.sim.scene import Scene
+
+    cup, jar = (-0.3, 0.25), (0.35, -0.2)
+
+    def scene(*placed):
+        s = Scene.load("table")
+        for item, at, name in placed:
+            s.place(item, at, 0.0, name=name)
+        return s
+
+    def look(at) -> list:
+        outcome, bb, entries = run(services, f"""
+  sequence:
+    - look_at: {{table: table, at: {list(at)}}}
+    - observe
+    - detect_table: {{learned: table}}
+    - detect_objects
+    - selector: [recognize_objects: {{table: table}}, succeed]
+""")
+        assert outcome.result == "success", failures(entries)
+        return bb["objects"]
+
+    def near(objects, at):
+        found = [o for o in objects if math.dist(o.position, at) < 0.05]
+        assert len(found) == 1, [(o.id, o.position, o.label) for o in objects]
+        return found[0]
+
+    services = lockstep({"scene": "table", "knowledge": str(tmp_path / "site.db")})
+    try:
+        services.sim.load(scene(("red_cup_short", cup, "cup"), ("cola_can", (0.0, -0.3), "can")))
+        outcome, _, entries = run(services, LEARN)
+        assert outcome.result == "success", failures(entries)
+        services.sim.load(scene(("red_cup_short", cup, "cup"), ("red_jar", jar, "jar"),
+                                ("cola_can", (0.0, -0.3), "can")))
+        at_place = near(look(cup), cup)
+        assert at_place.label is not None and at_place.in_place
+        seen = look(jar)
+        assert all(math.dist(o.position, cup) > 0.3 for o in seen)          # the cup's place out of view
+        assert near(seen, jar).label is None and near(seen, jar).confidence > 0.5
+
+        services.perception.forget()               # without that sighting, the jar is taken for the cup
+        assert near(look(jar), jar).label == at_place.label
+
+        services.perception.forget()
+        moved = (0.15, 0.2)
+        services.sim.load(scene(("red_cup_short", cup, "cup")))
+        assert near(look(cup), cup).label == at_place.label
+        services.sim.load(scene(("red_cup_short", moved, "cup"), ("cola_can", (0.0, -0.3), "can")))
+        assert not [o for o in look(cup) if math.dist(o.position, cup) < 0.1]   # its place bare now
+        assert near(look(moved), moved).label == at_place.label
+    finally:
+        services.close()
