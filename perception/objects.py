@@ -177,10 +177,15 @@ def extract_objects(cloud: Cloud, table: Table, registration: Registration | Non
     objects.sort(key=lambda o: o.range)
     if registration is not None:
         taken = np.zeros((registration.intrinsics.height, registration.intrinsics.width), bool)
-        for obj in objects:
-            obj.color_mask &= ~taken
-            taken |= obj.color_mask
-            obj.color_box = _box(obj.color_mask)
+        for obj in objects:                 # nearer objects hide farther ones: within each one's box
+            if obj.color_box is None:
+                continue
+            x0, y0, x1, y1 = obj.color_box
+            mine, others = obj.color_mask[y0:y1, x0:x1], taken[y0:y1, x0:x1]
+            mine &= ~others
+            others |= mine
+            box = _box(mine)
+            obj.color_box = None if box is None else (x0 + box[0], y0 + box[1], x0 + box[2], y0 + box[3])
     return objects
 
 
@@ -227,6 +232,7 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
 
     hull = {i: cv2.dilate(raster(pts[i][:, :2]), kernel) if link > 0 else raster(pts[i][:, :2]) for i in ids}
     shadow = {i: raster(shade[i]) for i in ids}
+    hull_box, shadow_box = ({i: bounding_box(r[i]) for i in ids} for r in (hull, shadow))
     top = {i: float(pts[i][:, 2].max()) for i in ids}
     parent = {i: i for i in ids}
 
@@ -240,12 +246,13 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
         for b in ids:
             if a >= b:
                 continue
-            joined = np.any(hull[a] & hull[b])
+            joined = _overlap(hull, hull_box, a, b)
             small, large = sorted((len(pts[a]), len(pts[b])))
             if (not joined and use_shadows and abs(top[b] - top[a]) <= height_tolerance
                     and small <= shadow_share * large):
                 reach = shadow_reach * max(_width(pts[a], cam), _width(pts[b], cam)) / cell
-                joined = ((np.any(hull[b] & shadow[a]) or np.any(hull[a] & shadow[b]))
+                joined = ((_overlap(hull, hull_box, b, a, shadow, shadow_box)
+                           or _overlap(hull, hull_box, a, b, shadow, shadow_box))
                           and _gap(hull[a], hull[b]) <= reach)
             if joined:
                 parent[find(b)] = find(a)
@@ -253,6 +260,17 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
     for i in ids:
         lut[i] = find(i)
     return lut[parts]
+
+
+def _overlap(first, first_box, a, b, second=None, second_box=None) -> bool:
+    """Do rasters ``first[a]`` and ``second[b]`` (``first[b]`` by default) share a cell? Compared
+    only where their bounding boxes meet: most pairs of a frame's parts lie apart."""
+    second, second_box = (first, first_box) if second is None else (second, second_box)
+    p, q = first_box[a], second_box[b]
+    if p is None or q is None:
+        return False
+    x0, y0, x1, y1 = max(p[0], q[0]), max(p[1], q[1]), min(p[2], q[2]), min(p[3], q[3])
+    return x0 < x1 and y0 < y1 and bool(np.any(first[a][y0:y1, x0:x1] & second[b][y0:y1, x0:x1]))
 
 
 def _gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -306,17 +324,20 @@ def _components(world: np.ndarray, mask: np.ndarray, max_distance: float) -> np.
 
 
 def _describe(cloud, table, mask, height, registration, p) -> TableObject:
-    points = cloud.world[mask].astype(np.float64)
+    tof_box = _box(mask)
+    x0, y0, x1, y1 = tof_box
+    crop = (slice(y0, y1), slice(x0, x1))     # the same pixels, in the same order, as the whole frame's
+    inside, heights = mask[crop], height[crop]
+    points = cloud.world[crop][inside].astype(np.float64)
     in_table = table.to_table(points)
     xy = in_table[:, :2].astype(np.float32)
     _, (w, h), _ = cv2.minAreaRect(xy)
     roundness = float(cv2.contourArea(cv2.convexHull(xy)) / max(w * h, 1e-12))
-    top = _top_points(cloud, table, mask, height, p.top_band)
+    top = _top_points(cloud.world[crop], table, inside, heights, p.top_band)
     top_rect = cv2.minAreaRect(top)
     (cx, cy), _, _ = top_rect
     facing = heading(top, top_rect, in_table, table.to_table(cloud.origin[None])[0, :2],
                      (max(w, h), min(w, h), roundness), p.handle)
-    tof_box = _box(mask)
     color_mask = color_box = None
     if registration is not None:
         color_mask = registration.color_mask(mask, p.color_margin)
@@ -324,12 +345,12 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
     return TableObject(
         points=points, tof_mask=mask, tof_box=tof_box, color_mask=color_mask,
         color_box=color_box, position=np.array([cx, cy]), yaw=facing.yaw,
-        size=(float(max(w, h)), float(min(w, h)), float(np.nanmax(height[mask]))),
-        roundness=roundness, range=float(np.median(cloud.ranges[mask])),
+        size=(float(max(w, h)), float(min(w, h)), float(np.nanmax(heights[inside]))),
+        roundness=roundness, range=float(np.median(cloud.ranges[crop][inside])),
         yaw_period=facing.period)
 
 
-def _top_points(cloud, table, mask, height, band: tuple[float, float]) -> np.ndarray:
+def _top_points(world, table, mask, height, band: tuple[float, float]) -> np.ndarray:
     """Plan-view points of the object's top: within ``band`` (m, share of the height) of its top.
 
     The top is what a camera above the table sees whole and undistorted:
@@ -344,7 +365,7 @@ def _top_points(cloud, table, mask, height, band: tuple[float, float]) -> np.nda
     top = float(np.nanpercentile(height[mask], 95))
     near_top = mask & (height >= top - max(band[0], band[1] * top))
     chosen = near_top if near_top.sum() >= 5 else mask
-    return table.to_table(cloud.world[chosen].astype(np.float64))[:, :2].astype(np.float32)
+    return table.to_table(world[chosen].astype(np.float64))[:, :2].astype(np.float32)
 
 
 def depth_noise(height: np.ndarray, nir: np.ndarray, table_mask: np.ndarray) -> np.ndarray:

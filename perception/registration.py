@@ -75,10 +75,10 @@ class Registration:
     def color_mask(self, tof_mask: np.ndarray, margin: int = 1) -> np.ndarray:
         """The colour-image mask (H, W bool) covered by the TOF pixels of ``tof_mask``."""
         h, w = self.intrinsics.height, self.intrinsics.width
-        mask = np.zeros((h, w), np.uint8)
+        mask = np.zeros((h, w), bool)
         rows, cols = self.pixels(tof_mask)
         if rows.size == 0:
-            return mask.astype(bool)
+            return mask
         r0, r1 = rows.min(), rows.max()
         c0, c1 = cols.min(), cols.max()
         k = max(3, 2 * int(np.ceil(self.footprint)) + 1)
@@ -92,5 +92,5 @@ class Registration:
         if margin > 0:
             crop = cv2.erode(crop, cv2.getStructuringElement(
                 cv2.MORPH_ELLIPSE, (2 * margin + 1, 2 * margin + 1)))
-        mask[y0:y1, x0:x1] = crop
-        return mask.astype(bool)
+        mask[y0:y1, x0:x1] = crop.view(bool)
+        return mask

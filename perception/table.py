@@ -20,6 +20,7 @@ now.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -40,9 +41,13 @@ class Table:
     fit: PlaneFit
     _rasters: dict = field(default_factory=dict, repr=False, compare=False)
 
+    @cached_property
+    def _from_world(self) -> np.ndarray:
+        return np.linalg.inv(self.pose)
+
     def to_table(self, points: np.ndarray) -> np.ndarray:
         """World points (..., 3) in the table frame."""
-        inv = np.linalg.inv(self.pose)
+        inv = self._from_world
         return points @ inv[:3, :3].T + inv[:3, 3]
 
     def to_world(self, points: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ from perception.features import (FeatureConfig, FeatureExtractor, _distances, ba
                                  grey_world, shape_distribution)
 from perception.frame import Frame
 from perception.material import MaterialFeatures, PixelSamples, _local_spread, pixel_features
-from perception.objects import extract_objects
+from perception.objects import Extraction, _overlap, extract_objects
 from perception.radiance import plane_incidence, reflectance
 from perception.table import detect_table
 from perception.texture import DenseSIFT, _first
@@ -92,6 +92,36 @@ def test_objects_colour_boxes_are_their_masks_boxes(messy):
         assert o.color_box == bounding_box(o.color_mask)
         assert np.array_equal(color_histogram(image, o.color_mask, box=o.color_box),
                               color_histogram(image, o.color_mask))
+
+
+def test_objects_are_described_from_their_whole_frame_masks(messy):
+    # each object's points, height and range are read from its mask's box, not the whole TOF frame;
+    # nearer objects' colour pixels are taken from farther ones within each one's box
+    cloud, table = messy.frame.cloud, messy.table
+    height = table.plane.distance(cloud.world.astype(np.float64))
+    taken = np.zeros(messy.objects[0].color_mask.shape, bool)
+    for o in messy.objects:                                    # nearest first
+        assert np.array_equal(o.points, cloud.world[o.tof_mask].astype(np.float64))
+        assert o.size[2] == float(np.nanmax(height[o.tof_mask]))
+        assert o.range == float(np.median(cloud.ranges[o.tof_mask]))
+        own = messy.frame.registration.color_mask(o.tof_mask, Extraction().color_margin) & ~taken
+        assert np.array_equal(o.color_mask, own)
+        taken |= own
+
+
+def test_footprint_overlap_is_any_common_cell():
+    rng = np.random.default_rng(3)
+    rasters = [np.zeros((40, 50), np.uint8) for _ in range(12)]
+    for r in rasters:
+        x, y = rng.integers(0, 45), rng.integers(0, 35)
+        r[y:y + rng.integers(1, 12), x:x + rng.integers(1, 14)] = 1
+    rasters.append(np.zeros((40, 50), np.uint8))                # an empty one
+    boxes = [bounding_box(r) for r in rasters]
+    for a in range(len(rasters)):
+        for b in range(len(rasters)):
+            assert _overlap(rasters, boxes, a, b) == bool(np.any(rasters[a] & rasters[b]))
+            assert _overlap(rasters, boxes, a, b, rasters[::-1], boxes[::-1]) == \
+                bool(np.any(rasters[a] & rasters[::-1][b]))
 
 
 @pytest.mark.parametrize("sift", [DenseSIFT(), DenseSIFT(step=3, bin_size=4, min_contrast=0.0)])
