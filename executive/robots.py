@@ -76,7 +76,8 @@ def declared_services(factory: Any) -> set[str] | None:
 
 
 def provided_services(services: Any) -> set[str]:
-    return {name for name in dir(services) if not name.startswith("_") and name not in ("close", "bind_estop")}
+    return {name for name in dir(services) if not name.startswith("_")
+            and name not in ("close", "bind_estop", "begin_run")}
 
 
 def bind_estop(services: Any, estop: Callable[[str], None]) -> None:
@@ -84,6 +85,14 @@ def bind_estop(services: Any, estop: Callable[[str], None]) -> None:
     bind = getattr(services, "bind_estop", None)
     if callable(bind):
         bind(estop)
+
+
+def begin_run(services: Any) -> None:
+    """Tell services handed in that a new run starts (``begin_run()``): what they remember of the
+    world from an earlier run is stale (between two runs the table may have been messed up)."""
+    begin = getattr(services, "begin_run", None)
+    if callable(begin):
+        begin()
 
 
 def build(profile: str, config: Mapping[str, Any], needed: Mapping[str, Y]) -> Any:

@@ -209,6 +209,7 @@ class Runner:
         if not self._own_services:
             robots.check("(given services)", robots.provided_services(self.rt.services), needed)
             robots.bind_estop(self.rt.services, self.estop)
+            robots.begin_run(self.rt.services)
             return
         if self.robot is None:
             raise TreeError([_no_robot(service, where) for service, where in needed.items()])

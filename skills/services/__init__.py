@@ -68,6 +68,15 @@ class Services:
         if self._estop is not None:
             self._estop(reason)
 
+    def begin_run(self) -> None:
+        """A tree run starts on these services: the built ones that remember the world (perception's
+        sightings) forget it, since it may have changed since the last run (the table messed up)."""
+        with self._lock:
+            for service in self._built.values():
+                begin = getattr(service, "begin_run", None)
+                if begin is not None:
+                    begin()
+
     def close(self) -> None:
         with self._lock:
             for name in reversed(list(self._built)):

@@ -328,6 +328,8 @@ class Perception:
             self._sightings.clear()
             self._placed.clear()
 
+    begin_run = forget          # a new run: what earlier runs saw may have been moved since
+
     def _recall(self, seen: list[SceneObject], stamp: float, table: str) -> list[SceneObject]:
         """Unknown objects standing where a recent view surely saw a known one take its label.
 

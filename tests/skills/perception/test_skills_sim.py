@@ -386,8 +386,8 @@ def test_restore_object_recognises_an_unsure_object_from_close_and_leaves_a_look
 def test_a_look_alike_far_from_a_known_object_seen_at_its_place_is_not_that_object(tmp_path):
     """A red jar looks like the learned red cup (colour, texture, height within 1 cm). Seen while the
     cup's place is out of view, it was the cup, and restore_object carried it onto the cup. With the
-    cup just seen at its place, the jar is rubbish; once a view shows the place bare (the cup moved by
-    someone), the name is free again and the cup is recognised where it now stands."""
+    cup seen at its place earlier in the run, the jar is rubbish; a new run, or a view of the place
+    bare (the cup moved by someone), frees the name again."""
     from hardware.sim.scene import Scene
 
     cup, jar = (-0.3, 0.25), (0.35, -0.2)
@@ -399,16 +399,14 @@ def test_a_look_alike_far_from_a_known_object_seen_at_its_place_is_not_that_obje
         return s
 
     def look(at) -> list:
-        outcome, bb, entries = run(services, f"""
-  sequence:
-    - look_at: {{table: table, at: {list(at)}}}
-    - observe
-    - detect_table: {{learned: table}}
-    - detect_objects
-    - selector: [recognize_objects: {{table: table}}, succeed]
-""")
-        assert outcome.result == "success", failures(entries)
-        return bb["objects"]
+        """The head aimed at table point ``at``, one capture, its objects recognised: the perception
+        service called as the skills call it, within one run (a new run forgets what was seen)."""
+        p = services.perception
+        pan, tilt, _ = p.aim((services.knowledge.table("table").pose @ [at[0], at[1], 0.0, 1.0])[:3])
+        p.look(pan, tilt).wait(5.0)
+        observation = p.capture()
+        objects = p.detect_objects(observation, p.detect_table(observation, "table"))
+        return p.recognize(observation, objects, "table")
 
     def near(objects, at):
         found = [o for o in objects if math.dist(o.position, at) < 0.05]
@@ -428,7 +426,10 @@ def test_a_look_alike_far_from_a_known_object_seen_at_its_place_is_not_that_obje
         assert all(math.dist(o.position, cup) > 0.3 for o in seen)          # the cup's place out of view
         assert near(seen, jar).label is None and near(seen, jar).confidence > 0.5
 
-        services.perception.forget()               # without that sighting, the jar is taken for the cup
+        # a new run forgets that sighting (between runs the table may have been messed up); without
+        # it the jar is taken for the cup
+        outcome, _, entries = run(services, "  observe\n")
+        assert outcome.result == "success", failures(entries)
         assert near(look(jar), jar).label == at_place.label
 
         services.perception.forget()
