@@ -172,7 +172,7 @@ def extract_objects(cloud: Cloud, table: Table, registration: Registration | Non
         if n < p.min_points:
             continue
         if p.fill_holes:
-            mask = _filled(mask) & cloud.valid
+            mask = _holes_filled(mask, cloud, p.cluster_distance)
         objects.append(_describe(cloud, table, mask, height, registration, p))
     objects.sort(key=lambda o: o.range)
     if registration is not None:
@@ -392,6 +392,18 @@ def _local_median(values: np.ndarray, valid: np.ndarray, size: int) -> np.ndarra
     if size <= 1:
         return np.where(valid, values, np.nan)
     return cv2.medianBlur(np.where(valid, values, 0.0).astype(np.float32), size)
+
+
+def _holes_filled(mask: np.ndarray, cloud: Cloud, reach: float) -> np.ndarray:
+    """``mask`` with the valid pixels it encloses that lie no farther from the camera than its own
+    farthest (plus ``reach``): a plate's floor, not the table seen far behind through a mug's handle
+    (those pixels stretched a mug's footprint to 67 cm)."""
+    hole = _filled(mask) & ~mask & cloud.valid
+    if not hole.any():
+        return mask
+    with np.errstate(invalid="ignore"):
+        hole &= cloud.ranges <= float(np.max(cloud.ranges[mask])) + reach
+    return mask | hole
 
 
 def _filled(mask: np.ndarray) -> np.ndarray:

@@ -182,3 +182,15 @@ def test_a_mug_faces_its_handle_and_a_can_or_carton_never_shows_one():
             table = detect_table(frame.cloud)
             periods = [o.yaw_period for o in extract_objects(frame.cloud, table, frame.registration, nir=frame.nir)]
             assert 2 * math.pi not in periods, (item, yaw)
+
+
+def test_the_table_seen_through_a_mugs_handle_is_not_part_of_the_mug():
+    """Filling an object's enclosed holes takes in a plate's floor; through a mug's handle the camera
+    sees the table far behind, and those pixels stretched the mug's footprint to 58 cm in 3 of 12 yaws
+    (it was then 'in the way' of every spill, with no free spot big enough to set it aside)."""
+    for yaw in np.radians(np.arange(0, 360, 30)):
+        world, _ = _world([("pink_mug", (0.25, 0.09), float(yaw))])
+        _, frame = _frame(world)
+        table = detect_table(frame.cloud)
+        (mug,) = extract_objects(frame.cloud, table, frame.registration, nir=frame.nir)
+        assert mug.size[0] < 0.12, (np.degrees(yaw), mug.size)       # body 8 cm, handle 2.8 cm out
