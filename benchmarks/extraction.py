@@ -52,6 +52,7 @@ VARIANTS = {
     "reach 0.3": replace(Extraction(), shadow_reach=0.3),
     "reach 1.0": replace(Extraction(), shadow_reach=1.0),
     "no reach (before)": replace(Extraction(), shadow_reach=float("inf")),
+    "top from the highest point (before)": replace(Extraction(), shadow_top=100.0),
     "no shadow rule": replace(Extraction(), shadow_merge=False),
     "image clustering": replace(Extraction(), clustering="image"),
 }

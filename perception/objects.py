@@ -114,6 +114,7 @@ class Extraction:
     shadow_tolerance: float = 0.005  # what "as tall" means for shadow_merge (m)
     shadow_share: float = 0.5       # what "small" means: at most this share of the other's pixels
     shadow_reach: float = 0.5       # how far apart the two may be, in the wider one's widths across the view
+    shadow_top: float = 95.0        # percentile of a part's heights that is its top, for "as tall"
     cluster_distance: float = 0.015  # neighbours closer than this touch (m)
     min_points: int = 12
     min_seeds: int = 4              # seed pixels a part needs (table noise seeds alone)
@@ -160,7 +161,7 @@ def extract_objects(cloud: Cloud, table: Table, registration: Registration | Non
         camera = table.to_table(cloud.origin[None])[0]
         labels = _footprints(table.to_table(cloud.world.astype(np.float64)), parts, camera,
                              p.footprint_cell, p.footprint_link, p.shadow_tolerance,
-                             p.shadow_merge, p.shadow_share, p.shadow_reach)
+                             p.shadow_merge, p.shadow_share, p.shadow_reach, p.shadow_top)
     elif p.clustering == "image":
         labels = parts
     else:
@@ -191,7 +192,7 @@ def extract_objects(cloud: Cloud, table: Table, registration: Registration | Non
 
 def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: float,
                 link: int, height_tolerance: float, use_shadows: bool,
-                shadow_share: float, shadow_reach: float) -> np.ndarray:
+                shadow_share: float, shadow_reach: float, top_percentile: float = 100.0) -> np.ndarray:
     """Merge image components (``parts``, 0 = none) that are one thing in plan view.
 
     ``local`` holds every pixel's table-frame point, ``camera`` the camera
@@ -201,7 +202,10 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
     hidden behind it from the camera), the two no farther apart than
     ``shadow_reach`` times the wider one's width across the line of sight: what is seen
     of a cup's far inner wall over its rim lies in the shadow of its near
-    side, less than a diameter behind it.
+    side, less than a diameter behind it. A part's top is the
+    ``top_percentile`` of its heights: the TOF's mixed pixels between a jar's
+    rim and a taller can behind it float above the jar's top, and made the
+    two as tall.
     """
     ids = [int(i) for i in np.unique(parts[parts > 0])]
     if len(ids) <= 1:
@@ -233,7 +237,7 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
     hull = {i: cv2.dilate(raster(pts[i][:, :2]), kernel) if link > 0 else raster(pts[i][:, :2]) for i in ids}
     shadow = {i: raster(shade[i]) for i in ids}
     hull_box, shadow_box = ({i: bounding_box(r[i]) for i in ids} for r in (hull, shadow))
-    top = {i: float(pts[i][:, 2].max()) for i in ids}
+    top = {i: float(np.percentile(pts[i][:, 2], top_percentile)) for i in ids}
     parent = {i: i for i in ids}
 
     def find(i):
