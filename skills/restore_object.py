@@ -149,6 +149,7 @@ class RestoreObject(WorkerSkill):
                 raise MotionError(f"{name} could not be put at its place and was put {where}: {error}",
                                   final=error.final)
             retreat(m, token)
+        self.service("perception").put_in_place(self.table.name, obj, self.service("clock").now())
         self.event(f"{name} restored", at=[round(float(v), 3) for v in target])
         return "restored"
 

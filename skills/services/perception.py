@@ -322,6 +322,16 @@ class Perception:
             out += [(i, j) for i, far in enumerate(apart) if far]
         return out
 
+    def put_in_place(self, table: str, obj: SceneObject, stamp: float) -> None:
+        """The robot has just put known ``obj`` at its place (its ``target``): as good as a sighting
+        there at ``stamp``, if it was recognised as surely as a sighting must be. The place may be
+        out of every later view, and a look-alike elsewhere would be carried onto it."""
+        if obj.label is None or obj.target is None or obj.confidence < self.settings.recall_confidence:
+            return
+        with self._lock:
+            self._placed[(table, obj.label)] = Sighting(stamp, table, obj.label, tuple(obj.target[:2]),
+                                                        obj.confidence, _reach(obj))
+
     def forget(self) -> None:
         """Forget where known objects were seen (the scene or the learned names changed)."""
         with self._lock:

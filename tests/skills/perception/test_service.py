@@ -241,3 +241,20 @@ def test_a_place_seen_empty_frees_its_objects_name():
     # the place in view and bare: the cup was moved by someone; the look-alike may be it
     assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t") == []
     assert not p._placed
+
+
+def test_an_object_put_at_its_place_counts_as_seen_there():
+    import threading
+
+    from skills.services.perception import Perception, Settings
+
+    p = Perception.__new__(Perception)
+    p.settings, p._placed, p._lock = Settings(), {}, threading.RLock()
+    cup = dataclasses.replace(_seen("obj3", (0.30, -0.10), "cup", 0.8), target=(0.90, 0.20, 0.0))
+    p.put_in_place("t", cup, 10.0)
+    # its place out of the later view (x = 0.9): a look-alike 60 cm from it is not the cup
+    assert p._taken(_looking_down(20.0), [_in_view("obj1", (0.30, 0.20))], ["cup"], "t") == [(0, 0)]
+    # one put there on an unsure recognition does not count
+    p._placed.clear()
+    p.put_in_place("t", dataclasses.replace(cup, confidence=0.1), 10.0)
+    assert not p._placed
