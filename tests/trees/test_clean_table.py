@@ -27,7 +27,7 @@ HEADS = [[0.0, 0.4], [0.35, 0.5], [-0.35, 0.5]]
 MATERIAL = "**/material/recognize_material"            # from the view's observation
 HEAD_LOOK = "**/look_at_it/recognize_material"         # with the head turned at the object
 SIDE_LOOK = "**/from_nearest_side/recognize_material"  # from the table side nearest it
-RECOGNIZE = "**/recognise/selector/recognize_objects"
+RECOGNIZE = "**/recognise/sequence/selector/recognize_objects"
 CLOSER = "**/look_closer/recognize_objects"
 VIEW_LOOK_AT = "**/tidy_view/sequence/look_at"
 VIEW_DETECT = "**/tidy_view/sequence/detect_objects"
@@ -304,6 +304,30 @@ def test_verdicts_unsure_from_closer_too_are_the_first_looks_with_every_object_i
     (warning,) = logs(run, "warning")
     assert "red_cup" in warning and "blue_plate" in warning
     assert ids(run, RESTORE) == ["obj1"]
+
+
+def test_verdicts_unsure_from_closer_too_take_the_closer_looks_where_surer(run_tree):
+    """The first look takes the cup for rubbish, unsure; the closer look knows the cup but is unsure of
+    the plate: the robot goes on with the cup known (put back, not thrown away) and the plate as the
+    first look saw it."""
+    scene = Scene([[cup(), plate()]], HEADS[:1])
+
+    def verdicts(skill):
+        closer = skill.read("observation").base == DOCKED
+        out = []
+        for o in skill.read("objects"):
+            if o.id == "obj1":
+                out.append(scene.get(o.id) if closer else replace(rubbish(o.id, o.position), confidence=0.05))
+            else:
+                out.append(replace(scene.get(o.id), confidence=0.05 if closer else 0.5))
+        return {"objects": out}
+
+    run = clean(run_tree, scene, mocks={RECOGNIZE_OBJECTS: None},
+                skills={"recognize_objects": unsure("recognize_objects", verdicts)})
+    assert run.mock(LOOK_CLOSER_DRIVE).starts == 1
+    assert ids(run, RESTORE) == ["obj1"]
+    assert run.mock(RESTORE).inputs[0]["object"].label == "red_cup"
+    assert run.mock(DISCARD).starts == 0 and run.mock(MATERIAL).starts == 0
 
 
 def test_objects_seen_only_in_part_are_left_to_another_view(run_tree):

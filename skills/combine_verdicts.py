@@ -1,0 +1,64 @@
+"""combine_verdicts: one look's objects, with another look's verdict on each where that is surer."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from executive import Skill, Status
+from skills.types import SceneObject
+
+
+class CombineVerdicts(Skill):
+    """Each of ``objects`` (one look), with the verdict a second look (``other``) gave the same object
+    when that verdict is surer.
+
+    A look from closer that is unsure of one object is still surer of others
+    (it knew a tea can the first look took for rubbish, which was thrown
+    away), yet may not show every object the first look did: so the first
+    look's objects stay, with their geometry and masks, and only the label,
+    its confidence and the place verdict come from the other look. The same
+    object is the nearest one within ``within``. Each learned object is on
+    the table once: when two objects end up with one label, the surer keeps
+    it and the other goes back to its own first verdict (unknown, confidence
+    0, if that was the same label).
+    """
+
+    class Params(Skill.Params):
+        within: float = 0.05
+        """Metres between an object's positions in the two looks for it to be the same one."""
+
+    inputs = {"objects": list[SceneObject], "other": list[SceneObject]}
+    outputs = {"objects": list[SceneObject]}
+
+    def update(self) -> Status:
+        objects = self.read("objects")
+        combined = combine(objects, self.read("other"), self.params.within)
+        changed = [f"{o.id} {o.label or 'rubbish'} ({o.confidence:.2f}, was {_verdict(p)})"
+                   for o, p in zip(combined, objects) if (o.label, o.confidence) != (p.label, p.confidence)]
+        self.write("objects", combined)
+        if changed:
+            self.event("surer from the other look: " + ", ".join(changed))
+        return Status.SUCCESS
+
+
+def combine(objects: list[SceneObject], other: list[SceneObject], within: float) -> list[SceneObject]:
+    """``objects`` with ``other``'s verdicts where surer (see :class:`CombineVerdicts`)."""
+    out = []
+    for o in objects:
+        near = min(other, key=lambda p: math.dist(p.position, o.position), default=None)
+        if near is not None and math.dist(near.position, o.position) <= within and near.confidence > o.confidence:
+            o = dataclasses.replace(o, label=near.label, likelihood=near.likelihood, confidence=near.confidence,
+                                    target=near.target, target_period=near.target_period, in_place=near.in_place)
+        out.append(o)
+    for label in {o.label for o in out if o.label}:
+        holders = sorted((i for i, o in enumerate(out) if o.label == label), key=lambda i: -out[i].confidence)
+        for i in holders[1:]:
+            first = objects[i]
+            out[i] = first if first.label != label else dataclasses.replace(
+                first, label=None, confidence=0.0, target=None, target_period=None, in_place=None)
+    return out
+
+
+def _verdict(o: SceneObject) -> str:
+    return f"{o.label or 'rubbish'} {o.confidence:.2f}"

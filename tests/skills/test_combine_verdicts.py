@@ -1,0 +1,32 @@
+"""combine_verdicts: a second look's verdict replaces the first's only where surer, each label once."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from skills.combine_verdicts import combine
+from skills.types import SceneObject
+
+
+def obj(id_, xy, label=None, confidence=0.0, target=None):
+    return SceneObject(id_, xy, 0.0, (0.07, 0.07, 0.1), "cylinder", label=label, confidence=confidence,
+                       target=target, in_place=None if target is None else False)
+
+
+def test_the_surer_verdict_on_the_same_object_is_taken_with_the_first_looks_geometry():
+    first = [obj("obj1", (0.10, 0.20)), obj("obj2", (-0.30, 0.10), "plate", 0.5, (-0.3, 0.1, 0.0))]
+    closer = [obj("obj7", (0.12, 0.22), "can", 0.6, (0.3, 0.2, 0.0)), obj("obj8", (-0.31, 0.10), None, 0.05)]
+    can, plate = combine(first, closer, 0.05)
+    assert (can.id, can.position, can.label, can.confidence, can.target) == ("obj1", (0.10, 0.20), "can", 0.6,
+                                                                             (0.3, 0.2, 0.0))
+    assert plate == first[1]                                   # the closer look was less sure of it
+    # too far apart to be the same object: nothing taken
+    assert combine(first, [replace(closer[0], position=(0.20, 0.20))], 0.05) == first
+
+
+def test_a_label_taken_twice_stays_with_the_surer_object():
+    first = [obj("obj1", (0.10, 0.20), "can", 0.2, (0.3, 0.2, 0.0)), obj("obj2", (-0.30, 0.10), None, 0.1)]
+    closer = [obj("obj5", (-0.30, 0.11), "can", 0.7, (0.3, 0.2, 0.0))]
+    one, two = combine(first, closer, 0.05)
+    assert two.label == "can" and two.confidence == 0.7
+    assert one.label is None and one.confidence == 0.0 and one.target is None
