@@ -573,7 +573,7 @@ class Perception:
                 whole = [o for o in found if o.color_mask is not None and o.color_mask.any()
                          and not partial(o, frame) and _on(o.position, size)]
                 associate(clusters, len(tables) - 1, whole, self.settings.association)
-            clusters = unmerged(clusters)
+            clusters = [c for c in unmerged(clusters) if not _phantom(c, tables)]
             if not clusters:
                 raise PerceptionError(f"no object stands on table {name!r} in any observation: learn_table "
                                       f"memorises the tidy table with its objects on it")
@@ -685,14 +685,17 @@ def _reach(obj: SceneObject) -> float:
     return 0.5 * math.hypot(obj.size[0], obj.size[1])
 
 
-def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tuple[float, float],
-                margin: int = 8) -> bool:
-    """Does this view show the table-frame point ``xy`` bare: inside the TOF image (objects are found
-    in its cloud; the colour camera sees wider), clear of its border, and hidden by none of the
-    view's objects (none of which stands there)?"""
+def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tuple[float, float]) -> bool:
+    """Does this view (its objects) show the table-frame point ``xy`` bare (:func:`_bare`)?"""
     table_pose = objects[0].detail.meta.get("table_pose")
-    if table_pose is None:
-        return False
+    return table_pose is not None and _bare(observation, table_pose, [o.detail.tof_mask for o in objects], xy)
+
+
+def _bare(observation: Observation, table_pose: np.ndarray, masks: Sequence[np.ndarray], xy: tuple[float, float],
+          margin: int = 8) -> bool:
+    """Does the observation show the table-frame point ``xy`` bare: inside the TOF image (objects are
+    found in its cloud; the colour camera sees wider), clear of its border, and under none of the
+    view's object ``masks`` (none of them stands there, or hides it)?"""
     frame = observation.detail
     local = np.linalg.inv(frame.tof_pose) @ (table_pose @ np.array([xy[0], xy[1], 0.0, 1.0]))
     if local[2] <= 0:
@@ -701,7 +704,21 @@ def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tu
     u, v = int(k.fx * local[0] / local[2] + k.cx), int(k.fy * local[1] / local[2] + k.cy)
     if not (margin <= u < k.width - margin and margin <= v < k.height - margin):
         return False
-    return not any(o.detail.tof_mask[v, u] for o in objects)
+    return not any(m[v, u] for m in masks)
+
+
+def _phantom(cluster: _Cluster, tables: Sequence[tuple[Observation, Table, list[TableObject]]],
+             bare_views: int = 2) -> bool:
+    """Seen in one observation only, while at least ``bare_views`` others show its place bare: a
+    fragment or noise (a long box's far end split off in one view, a speck), not an object. Learned,
+    it would never be seen again, and every later check of the table would find it missing. An
+    object the others do not show because a nearer one hides it is kept."""
+    seen_in = {k for k, _ in cluster.members}
+    if len(seen_in) > 1:
+        return False
+    bare = sum(_bare(obs, t.pose, [o.tof_mask for o in found], cluster.position)
+               for k, (obs, t, found) in enumerate(tables) if k not in seen_in)
+    return bare >= bare_views
 
 
 @dataclass

@@ -258,3 +258,20 @@ def test_an_object_put_at_its_place_counts_as_seen_there():
     p._placed.clear()
     p.put_in_place("t", dataclasses.replace(cup, confidence=0.1), 10.0)
     assert not p._placed
+
+
+def test_an_object_seen_in_one_view_whose_place_others_show_bare_is_not_learned():
+    from types import SimpleNamespace
+
+    from skills.services.perception import _Cluster, _phantom
+
+    def view(*masked_at):
+        """A looking-down view whose objects cover the given table points."""
+        found = [_in_view(f"o{k}", xy).detail for k, xy in enumerate(masked_at)]
+        return _looking_down(0.0), SimpleNamespace(pose=np.eye(4)), found
+
+    speck = SimpleNamespace(position=np.array([0.1, 0.2]), size=(0.02, 0.02, 0.01))
+    once = _Cluster([(0, speck)])
+    assert _phantom(once, [view((0.1, 0.2)), view(), view()])           # two views show its place bare
+    assert not _phantom(once, [view((0.1, 0.2)), view(), view((0.1, 0.2))])   # one, the other hides it
+    assert not _phantom(_Cluster([(0, speck), (1, speck)]), [view((0.1, 0.2)), view((0.1, 0.2)), view()])
