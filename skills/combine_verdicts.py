@@ -20,8 +20,9 @@ class CombineVerdicts(Skill):
     its confidence and the place verdict come from the other look. The same
     object is the nearest one within ``within``. Each learned object is on
     the table once: when two objects end up with one label, the surer keeps
-    it and the other goes back to its own first verdict (unknown, confidence
-    0, if that was the same label).
+    it and the other takes the other look's verdict on it (two looks can
+    swap two look-alikes' names), or unknown with confidence 0 when both
+    looks named it so.
     """
 
     class Params(Skill.Params):
@@ -44,20 +45,28 @@ class CombineVerdicts(Skill):
 
 def combine(objects: list[SceneObject], other: list[SceneObject], within: float) -> list[SceneObject]:
     """``objects`` with ``other``'s verdicts where surer (see :class:`CombineVerdicts`)."""
-    out = []
-    for o in objects:
+    def seen_again(o: SceneObject) -> SceneObject | None:
         near = min(other, key=lambda p: math.dist(p.position, o.position), default=None)
-        if near is not None and math.dist(near.position, o.position) <= within and near.confidence > o.confidence:
-            o = dataclasses.replace(o, label=near.label, likelihood=near.likelihood, confidence=near.confidence,
-                                    target=near.target, target_period=near.target_period, in_place=near.in_place)
-        out.append(o)
+        return near if near is not None and math.dist(near.position, o.position) <= within else None
+
+    again = [seen_again(o) for o in objects]
+    out = [_verdict_of(o, a) if a is not None and a.confidence > o.confidence else o for o, a in zip(objects, again)]
     for label in {o.label for o in out if o.label}:
         holders = sorted((i for i, o in enumerate(out) if o.label == label), key=lambda i: -out[i].confidence)
         for i in holders[1:]:
-            first = objects[i]
-            out[i] = first if first.label != label else dataclasses.replace(
-                first, label=None, confidence=0.0, target=None, target_period=None, in_place=None)
+            # the other verdict of the two looks, if its label is free; else unknown
+            held = {o.label for k, o in enumerate(out) if k != i}
+            choices = [v for v in (objects[i], again[i]) if v is not None and v.label != label]
+            free = next((v for v in choices if v.label is None or v.label not in held), None)
+            out[i] = _verdict_of(objects[i], free) if free is not None else dataclasses.replace(
+                objects[i], label=None, confidence=0.0, target=None, target_period=None, in_place=None)
     return out
+
+
+def _verdict_of(o: SceneObject, verdict: SceneObject) -> SceneObject:
+    """``o`` (its geometry and masks) with ``verdict``'s label, confidence and place verdict."""
+    return dataclasses.replace(o, label=verdict.label, likelihood=verdict.likelihood, confidence=verdict.confidence,
+                               target=verdict.target, target_period=verdict.target_period, in_place=verdict.in_place)
 
 
 def _verdict(o: SceneObject) -> str:

@@ -30,3 +30,13 @@ def test_a_label_taken_twice_stays_with_the_surer_object():
     one, two = combine(first, closer, 0.05)
     assert two.label == "can" and two.confidence == 0.7
     assert one.label is None and one.confidence == 0.0 and one.target is None
+
+
+def test_names_two_looks_swap_follow_the_surer_look():
+    # the first look names the jar "cup" and the cup "jar", both unsure; the closer look is sure of the
+    # cup only: the jar takes the closer look's name for it, however unsure
+    first = [obj("obj1", (0.10, 0.20), "cup", 0.0, (0.5, 0.0, 0.0)), obj("obj2", (-0.30, 0.10), "jar", 0.0, (0.1, 0.1, 0.0))]
+    closer = [obj("obj3", (0.11, 0.20), "jar", 0.0, (0.1, 0.1, 0.0)), obj("obj4", (-0.30, 0.11), "cup", 0.45, (0.5, 0.0, 0.0))]
+    jar, cup = combine(first, closer, 0.05)
+    assert (cup.label, cup.confidence) == ("cup", 0.45)
+    assert (jar.label, jar.target) == ("jar", (0.1, 0.1, 0.0))
