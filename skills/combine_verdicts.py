@@ -20,9 +20,12 @@ class CombineVerdicts(Skill):
     its confidence and the place verdict come from the other look. The same
     object is the nearest one within ``within``. Each learned object is on
     the table once: when two objects end up with one label, the surer keeps
-    it and the other takes the other look's verdict on it (two looks can
-    swap two look-alikes' names), or unknown with confidence 0 when both
-    looks named it so.
+    it and the other takes a known name still free: the other look's on it,
+    else the one the winner's first look gave (the looks swapped two names),
+    no surer than it was; only with none is it unknown (its other look's
+    verdict, else confidence 0). Throwing a known object away cannot be
+    undone; one put at a wrong place is put right by the close look that an
+    unsure restore starts with.
     """
 
     class Params(Skill.Params):
@@ -53,11 +56,16 @@ def combine(objects: list[SceneObject], other: list[SceneObject], within: float)
     out = [_verdict_of(o, a) if a is not None and a.confidence > o.confidence else o for o, a in zip(objects, again)]
     for label in {o.label for o in out if o.label}:
         holders = sorted((i for i, o in enumerate(out) if o.label == label), key=lambda i: -out[i].confidence)
+        winner = objects[holders[0]]
         for i in holders[1:]:
-            # the other verdict of the two looks, if its label is free; else unknown
+            # the other verdict of the two looks, if its label is free; else the name the winner gave up
+            # (the looks swapped two names), as unsure as this object's first verdict; else unknown
             held = {o.label for k, o in enumerate(out) if k != i}
+            swapped = dataclasses.replace(winner, confidence=min(winner.confidence, objects[i].confidence))
             choices = [v for v in (objects[i], again[i]) if v is not None and v.label != label]
-            free = next((v for v in choices if v.label is None or v.label not in held), None)
+            known = [v for v in (*choices, swapped) if v.label is not None and v.label != label]
+            free = next((v for v in known if v.label not in held), None) or \
+                next((v for v in choices if v.label is None), None)
             out[i] = _verdict_of(objects[i], free) if free is not None else dataclasses.replace(
                 objects[i], label=None, confidence=0.0, target=None, target_period=None, in_place=None)
     return out

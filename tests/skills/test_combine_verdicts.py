@@ -40,3 +40,13 @@ def test_names_two_looks_swap_follow_the_surer_look():
     jar, cup = combine(first, closer, 0.05)
     assert (cup.label, cup.confidence) == ("cup", 0.45)
     assert (jar.label, jar.target) == ("jar", (0.1, 0.1, 0.0))
+
+
+def test_an_object_whose_name_a_surer_one_took_takes_the_name_that_one_gave_up():
+    # seed 10: the first look named the jar "flask" and the flask "jar", both unsure; the closer look
+    # is sure of the flask and takes the jar for rubbish: the jar stays known, as "jar", still unsure
+    first = [obj("obj1", (0.10, 0.20), "flask", 0.0, (0.5, 0.0, 0.0)), obj("obj2", (-0.30, 0.10), "jar", 0.0, (0.1, 0.1, 0.0))]
+    closer = [obj("obj3", (0.11, 0.20), None, 0.0), obj("obj4", (-0.30, 0.11), "flask", 0.5, (0.5, 0.0, 0.0))]
+    jar, flask = combine(first, closer, 0.05)
+    assert (flask.label, flask.confidence) == ("flask", 0.5)
+    assert (jar.label, jar.confidence, jar.target) == ("jar", 0.0, (0.1, 0.1, 0.0))
