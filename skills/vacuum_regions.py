@@ -123,9 +123,26 @@ class VacuumRegions(WorkerSkill):
                 objects = self._current(m)
                 moved = replace(obj, position=spot[:2], yaw=spot[2])
                 held = fetch(m, nav, perception, gripper, moved, self.table, objects, token, **common)
-                put(m, nav, gripper, held, (*obj.position, obj.yaw), self.table, objects, token, **common)
+                self._put_back(m, held, obj, spot, objects, region, token, common)
                 retreat(m, token)
-                self.event(f"{_named(obj)} put back after vacuuming debris {region.id}")
+
+    def _put_back(self, m, held, obj: SceneObject, spot, objects, region: DebrisRegion, token, common) -> None:
+        """Put ``held`` back where ``obj`` stood; failing that, where it was set aside (it went there) or on
+        the nearest free spot: it is never kept in the gripper (a soap box carried on round the table ended
+        on the floor)."""
+        nav, gripper = self.service("navigation"), self.service("gripper")
+        try:
+            put(m, nav, gripper, held, (*obj.position, obj.yaw), self.table, objects, token, **common)
+            self.event(f"{_named(obj)} put back after vacuuming debris {region.id}")
+        except MotionError as error:
+            spots = [tuple(spot)] + free_spots(self.table, objects, obj, spot[:2])
+            try:
+                where = put_first(m, nav, gripper, held, spots, self.table, objects, token, **common)
+            except MotionError as again:
+                raise MotionError(f"still holding {_named(obj)}: it could be put down nowhere on the table "
+                                  f"({again}); take it from the gripper", final=True) from error
+            self.event(f"{_named(obj)} could not be put back where it stood ({error}); set down at "
+                       f"({where[0]:+.2f}, {where[1]:+.2f}) instead", at=[round(float(v), 3) for v in where])
 
     def _set_down(self, m, held, spots, objects, token, common) -> tuple[float, float, float]:
         """Put ``held`` on the first of ``spots`` it can be put on (where it went), else back where it stood."""
