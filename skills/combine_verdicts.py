@@ -38,7 +38,7 @@ class CombineVerdicts(Skill):
     def update(self) -> Status:
         objects = self.read("objects")
         combined = combine(objects, self.read("other"), self.params.within)
-        changed = [f"{o.id} {o.label or 'rubbish'} ({o.confidence:.2f}, was {_verdict(p)})"
+        changed = [f"{o.id} {o.label or 'rubbish'} ({o.confidence:.2f}, was {_said(p)})"
                    for o, p in zip(combined, objects) if (o.label, o.confidence) != (p.label, p.confidence)]
         self.write("objects", combined)
         if changed:
@@ -77,5 +77,5 @@ def _verdict_of(o: SceneObject, verdict: SceneObject) -> SceneObject:
                                target=verdict.target, target_period=verdict.target_period, in_place=verdict.in_place)
 
 
-def _verdict(o: SceneObject) -> str:
+def _said(o: SceneObject) -> str:
     return f"{o.label or 'rubbish'} {o.confidence:.2f}"
