@@ -142,6 +142,21 @@ def memorise_table(services, name: str = "table") -> None:
     services.knowledge.put(f"table/{name}/pose", {"pose": pose}, {"size": list(t.spec.size), "height": t.spec.height})
 
 
+def docked_on_table_with(tmp_path, *placed: tuple[str, tuple[float, float]]):
+    """The lockstep robot docked at a tidy table of seed 3 with only ``placed`` (item, table-frame x, y) on
+    it, at yaw 0; the caller closes it."""
+    from skills.robots.sim import lockstep
+
+    scene = generate.tidy(3, n_objects=0)
+    for item, at in placed:
+        scene.place(item, at, yaw=0.0)
+    path = tmp_path / "scene.yaml"
+    path.write_text(scene.to_yaml())
+    services = lockstep({"scene": str(path), "knowledge": str(tmp_path / "site.db")})
+    dock(services)
+    return services
+
+
 def dock(services) -> None:
     """Map the room, memorise the table where it stands and dock the base at its near side."""
     outcome, _, entries = run(services, "  sequence: [plan_and_move, map_room]\n")

@@ -8,9 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from motion_stage import dock, failures, pose_error, run, scene_objects, table_estimate, world
-from hardware.sim import generate
-from skills.robots.sim import lockstep
+from motion_stage import docked_on_table_with, failures, pose_error, run, scene_objects, table_estimate, world
 from skills.types import TURN
 
 TARGET = (-0.22, -0.12, math.pi / 2)        # its memorised pose: the handle towards the table's left
@@ -20,13 +18,7 @@ TARGET = (-0.22, -0.12, math.pi / 2)        # its memorised pose: the handle tow
 def robot(tmp_path):
     """A tidy table with a mug on it, its handle straight away from the robot (hidden from the front),
     and a tuna can as wide as the fingers open less 4 mm."""
-    scene = generate.tidy(3, n_objects=0)
-    scene.place("red_mug", (-0.05, 0.12), yaw=0.0)
-    scene.place("tuna_can", (-0.3, 0.3), yaw=0.0)
-    path = tmp_path / "mug.yaml"
-    path.write_text(scene.to_yaml())
-    services = lockstep({"scene": str(path), "knowledge": str(tmp_path / "site.db")})
-    dock(services)
+    services = docked_on_table_with(tmp_path, ("red_mug", (-0.05, 0.12)), ("tuna_can", (-0.3, 0.3)))
     yield services
     services.close()
 

@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from motion_stage import arm_at_rest, dock, failures, run, work_on, world
-from hardware.sim import generate
-from skills.robots.sim import lockstep
+from motion_stage import arm_at_rest, docked_on_table_with, failures, run, work_on, world
 
 
 class JammedGripper:
@@ -26,12 +24,7 @@ class JammedGripper:
 
 @pytest.fixture
 def robot(tmp_path):
-    scene = generate.tidy(3, n_objects=0)
-    scene.place("cola_can", (-0.2, 0.1), yaw=0.0)
-    path = tmp_path / "can.yaml"
-    path.write_text(scene.to_yaml())
-    services = lockstep({"scene": str(path), "knowledge": str(tmp_path / "site.db")})
-    dock(services)
+    services = docked_on_table_with(tmp_path, ("cola_can", (-0.2, 0.1)))
     yield services
     services.close()
 
