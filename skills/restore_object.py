@@ -33,8 +33,7 @@ import numpy as np
 from executive import Status
 from perception.tidy import yaw_error
 from skills._worker import WorkerSkill
-from skills.services.manipulation import (CLOSE_FORCE, fetch, free_spots, known_from_close, put, put_first, retreat,
-                                          seen_close)
+from skills.services.manipulation import CLOSE_FORCE, fetch, known_from_close, put, retreat, seen_close, set_down
 from skills.services.motion import MotionError
 from skills.types import TURN, SceneObject, TableEstimate
 
@@ -196,15 +195,10 @@ class RestoreObject(WorkerSkill):
         return obj
 
     def _set_down(self, m, nav, gripper, held, token, common) -> str:
-        """Put a held object back where it was taken from, else on the nearest free spot of the table."""
+        """Put a held object back where it was taken from, else on the nearest free spot (:func:`set_down`)."""
         seen = held.object
         back = (*seen.position, seen.yaw)
-        spots = [back] + free_spots(self.table, self.objects, seen, seen.position)
-        try:
-            where = put_first(m, nav, gripper, held, spots, self.table, self.objects, token, **common)
-        except MotionError as error:
-            raise MotionError(f"still holding {seen.label or seen.id}: it could be put down nowhere on the table "
-                              f"({error}); take it from the gripper", final=True)
+        where = set_down(m, nav, gripper, held, [back], self.table, self.objects, token, **common)
         self.left = dataclasses.replace(self.obj, position=(float(where[0]), float(where[1])), yaw=float(where[2]),
                                         in_place=False)
         if where == back:

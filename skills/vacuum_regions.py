@@ -25,7 +25,8 @@ from pydantic import Field
 
 from executive import Status
 from skills._worker import WorkerSkill
-from skills.services.manipulation import Reach, fetch, free_spots, plan_vacuum, put, put_first, retreat, vacuum
+from skills.services.manipulation import (Reach, fetch, free_spots, plan_vacuum, put, put_first, retreat, set_down,
+                                         vacuum)
 from skills.services.motion import MotionError
 from skills.services.navigation import NavigationError
 from skills.types import DebrisRegion, SceneObject, TableEstimate
@@ -128,19 +129,13 @@ class VacuumRegions(WorkerSkill):
 
     def _put_back(self, m, held, obj: SceneObject, spot, objects, region: DebrisRegion, token, common) -> None:
         """Put ``held`` back where ``obj`` stood; failing that, where it was set aside (it went there) or on
-        the nearest free spot: it is never kept in the gripper (a soap box carried on round the table ended
-        on the floor)."""
+        the nearest free spot (:func:`set_down`): it is never kept in the gripper."""
         nav, gripper = self.service("navigation"), self.service("gripper")
         try:
             put(m, nav, gripper, held, (*obj.position, obj.yaw), self.table, objects, token, **common)
             self.event(f"{_named(obj)} put back after vacuuming debris {region.id}")
         except MotionError as error:
-            spots = [tuple(spot)] + free_spots(self.table, objects, obj, spot[:2])
-            try:
-                where = put_first(m, nav, gripper, held, spots, self.table, objects, token, **common)
-            except MotionError as again:
-                raise MotionError(f"still holding {_named(obj)}: it could be put down nowhere on the table "
-                                  f"({again}); take it from the gripper", final=True) from error
+            where = set_down(m, nav, gripper, held, [spot], self.table, objects, token, **common)
             self.event(f"{_named(obj)} could not be put back where it stood ({error}); set down at "
                        f"({where[0]:+.2f}, {where[1]:+.2f}) instead", at=[round(float(v), 3) for v in where])
 

@@ -609,6 +609,22 @@ def put_first(motion: Motion, navigation, gripper, held: Held, targets, table: T
     raise MotionError("; ".join(tried) or "no place to try")
 
 
+def set_down(motion: Motion, navigation, gripper, held: Held, first, table: TableEstimate, objects, token,
+             **kw) -> tuple[float, float, float]:
+    """:func:`put_first` at ``first`` (table poses), then on the free spots nearest the first of them.
+
+    For an object that could not go where it was meant to: a robot that
+    carries it on round the table drops it somewhere (a soap box ended on
+    the floor), so failing everywhere is final and says to take it.
+    """
+    spots = [tuple(p) for p in first] + free_spots(table, objects, held.object, first[0][:2])
+    try:
+        return put_first(motion, navigation, gripper, held, spots, table, objects, token, **kw)
+    except MotionError as error:
+        raise MotionError(f"still holding {_label(held.object)}: it could be put down nowhere on the table "
+                          f"({error}); take it from the gripper", final=True) from error
+
+
 def free_spots(table: TableEstimate, objects, held: SceneObject, near, *, count: int = 3,
                edge: float = 0.04, gap: float = 0.02, step: float = 0.025) -> list[tuple[float, float, float]]:
     """Up to ``count`` table poses (x, y, yaw) where ``held`` fits with ``gap`` round it, nearest ``near``.

@@ -8,6 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import skills.services.manipulation as manipulation
 import skills.vacuum_regions as vr
 from skills.services.motion import MotionError
 from skills.types import SceneObject, TableEstimate
@@ -29,24 +30,13 @@ def skill(monkeypatch):
             raise MotionError(f"no way to put {held.object.id} at ({target[0]:+.2f}, {target[1]:+.2f})")
 
     monkeypatch.setattr(vr, "put", put)
-    monkeypatch.setattr(vr, "put_first", lambda *a, **k: _first(put, *a, **k))
+    monkeypatch.setattr(manipulation, "put", put)          # under set_down's put_first
     s = vr.VacuumRegions.__new__(vr.VacuumRegions)
     s.table = TableEstimate("table", np.eye(4), (1.2, 0.8), 0.72, 0.0)
     s.events = []
     s.event = lambda message, **data: s.events.append(message)
     s.service = lambda name: SimpleNamespace()
     return s, calls
-
-
-def _first(put, m, nav, gripper, held, targets, table, objects, token, **kw):
-    """``put_first``'s loop, over the recorded ``put``."""
-    for target in targets:
-        try:
-            put(m, nav, gripper, held, target, table, objects, token, **kw)
-            return tuple(target)
-        except MotionError:
-            pass
-    raise MotionError("no place to try")
 
 
 def test_a_put_back_that_fails_sets_it_down_where_it_was_set_aside(skill):
