@@ -13,7 +13,9 @@ The pipeline for one request:
    are the compiled sphere checker (:mod:`planning.arm.spherecheck`), which
    certifies each edge in one call. ``time_budget`` bounds the search
    through a termination condition (``solve(seconds)`` would add a thread
-   per call).
+   per call). With ``repeatable=True`` the budgets are counted in sphere
+   checks (:data:`CHECK_RATE` a second, :mod:`planning.budget`), so a
+   busy machine does not change the paths.
 4. **Shortcut** within ``shortcut_budget`` (default: 2 ms, or half the
    search time when that is more): OMPL's vertex reduction and partial
    shortcuts, which only ever replace pieces by checked edges.
@@ -40,10 +42,13 @@ from ompl import geometric as og
 from planning.arm.model import RobotModel
 from planning.arm.spherecheck import SphereChecker
 from planning.arm.verify import first_contact
+from planning.budget import Budget
 from planning.failure import PlanningError, Reason, Result
 from planning.seeding import seed_ompl
 from planning.timing.topp import TimedPath, time_path
 from planning.timing.trajectory import JointLimits
+
+CHECK_RATE = 250_000     # sphere-checked states a second: tabletop searches on this machine (2 cores, loaded)
 
 
 @dataclass(kw_only=True)
@@ -90,11 +95,12 @@ class ArmPlanner:
     twice the model margin); ``recheck_step`` the dense re-check's;
     ``extend_range`` RRT-Connect's longest extension in radians (1 rad:
     measured faster than OMPL's default, a fifth of the space's extent,
-    about 2.3 rad for tablebot; ``None`` restores OMPL's).
+    about 2.3 rad for tablebot; ``None`` restores OMPL's); ``repeatable``
+    counts the budgets in sphere checks instead of wall seconds.
     """
 
     def __init__(self, model: RobotModel, *, step: float | None = None, recheck_step: float = 0.01,
-                 seed: int | None = None, extend_range: float | None = 1.0):
+                 seed: int | None = None, extend_range: float | None = 1.0, repeatable: bool = False):
         if seed is not None:
             seed_ompl(seed)
         self.model = model
@@ -105,6 +111,7 @@ class ArmPlanner:
         self._qb = np.zeros(self.nq)
         self._qs = np.zeros(self.nq)
         self._collision_time = 0.0
+        self._budget = Budget(lambda: self.checker.checks, CHECK_RATE) if repeatable else Budget()
         space = ob.RealVectorStateSpace(self.nq)
         bounds = ob.RealVectorBounds(self.nq)
         for i in range(self.nq):
@@ -188,6 +195,7 @@ class ArmPlanner:
         self.prepare()
         self.checker.count[0] = 0
         self._collision_time = 0.0
+        self._budget.start()
         start = np.asarray(start, float)
         goals = np.atleast_2d(np.asarray(goals, float))
         if goals.size == 0:
@@ -204,8 +212,8 @@ class ArmPlanner:
         if found is not None:
             plan_time, shortcut_time = time.perf_counter() - t_start, 0.0
         else:
-            path = self._search(start_search, goal_states, time_budget - (time.perf_counter() - t_start))
-            t_plan = time.perf_counter()
+            path = self._search(start_search, goal_states, time_budget - self._budget.spent())
+            t_plan, searched = time.perf_counter(), self._budget.spent()
             plan_time = t_plan - t_start
             if path is None:
                 return self._fail(Reason.TIME_BUDGET,
@@ -214,7 +222,7 @@ class ArmPlanner:
                                   f"from here: try another grasp or base pose, or a larger budget",
                                   plan_time=plan_time, checks=self.checker.checks,
                                   collision_time=self._collision_time)
-            self._shortcut(path, max(0.002, 0.5 * plan_time) if shortcut_budget is None else shortcut_budget)
+            self._shortcut(path, max(0.002, 0.5 * searched) if shortcut_budget is None else shortcut_budget)
             waypoints = self._to_array(path)
             reached = min(goal_states, key=lambda ig: float(np.linalg.norm(ig[1] - waypoints[-1])))[0]
             found = (waypoints, reached)
@@ -297,7 +305,7 @@ class ArmPlanner:
         pdef.setGoal(goal)
         self._rrt.clear()
         self._rrt.setProblemDefinition(pdef)
-        status = self._rrt.solve(ob.timedPlannerTerminationCondition(remaining))
+        status = self._rrt.solve(self._budget.until(remaining))
         if status.getStatus() != ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION:
             return None
         return pdef.getSolutionPath()
@@ -306,7 +314,7 @@ class ArmPlanner:
         """Vertex reduction, then partial shortcuts in small batches until ``budget`` (s) is spent."""
         if budget <= 0:
             return
-        ptc = ob.timedPlannerTerminationCondition(budget)
+        ptc = self._budget.until(budget)
         self._simplifier.reduceVertices(path)
         while not ptc() and path.getStateCount() > 2:
             if not self._simplifier.partialShortcutPath(path, 3, 2):

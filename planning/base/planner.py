@@ -12,6 +12,9 @@ reduction and partial shortcuts), then rounded with OMPL's B-spline
 smoothing, which keeps only changes whose motions stay valid, so the
 smoothed path is as safe as the raw one. The result is a dense list of
 poses for the velocity profile (:mod:`planning.base.profile`).
+With ``repeatable=True`` both budgets are counted in footprint poses
+tested (:data:`POSE_RATE` a second, :mod:`planning.budget`) instead of
+wall seconds, so a busy machine does not change the paths.
 """
 
 from __future__ import annotations
@@ -25,8 +28,11 @@ from ompl import geometric as og
 
 from planning.base.footprint import Footprint, FootprintChecker
 from planning.base.grid import OccupancyGrid
+from planning.budget import Budget
 from planning.failure import PlanningError, Reason, Result
 from planning.seeding import seed_ompl
+
+POSE_RATE = 1_300_000      # footprint poses tested a second: room-crossing plans on this machine (2 cores)
 
 
 @dataclass(kw_only=True)
@@ -64,6 +70,7 @@ class _SweepValidator(ob.MotionValidator):
         self._checker = checker
         self._step = step
         self._radius = checker.footprint.radius
+        self.poses = 0                       # footprint poses tested, for a work-counted budget
 
     def checkMotion(self, a, b) -> bool:
         pa = np.array([a.getX(), a.getY(), a.getYaw()])
@@ -72,6 +79,7 @@ class _SweepValidator(ob.MotionValidator):
         d[2] = _wrap(d[2])  # OMPL's SO(2) interpolates the short way round
         n = max(1, int(np.ceil(max(np.hypot(d[0], d[1]), abs(d[2]) * self._radius) / self._step)))
         t = np.arange(1, n + 1)[:, None] / n
+        self.poses += n
         return bool(np.all(self._checker.free_many(pa + t * d)))
 
 
@@ -79,7 +87,7 @@ class BasePlanner:
     """Plans the base over ``grid`` with ``footprint`` and ``margin``; see the module docstring."""
 
     def __init__(self, grid: OccupancyGrid, footprint: Footprint = Footprint(), *, margin: float = 0.05,
-                 seed: int | None = None):
+                 seed: int | None = None, repeatable: bool = False):
         if seed is not None:
             seed_ompl(seed)
         self.grid = grid
@@ -94,12 +102,17 @@ class BasePlanner:
         bounds.setHigh(1, ymax)
         space.setBounds(bounds)
         self.si = ob.SpaceInformation(space)
-        self.si.setStateValidityChecker(lambda s: self.checker.free(s.getX(), s.getY(), s.getYaw()))
+        self.si.setStateValidityChecker(self._free)
         self._validator = _SweepValidator(self.si, self.checker, grid.resolution / 4)
+        self._budget = Budget(lambda: self._validator.poses, POSE_RATE) if repeatable else Budget()
         self.si.setMotionValidator(self._validator)
         self.si.setup()
         self._rrt = og.RRTConnect(self.si)
         self._simplifier = og.PathSimplifier(self.si)
+
+    def _free(self, s) -> bool:
+        self._validator.poses += 1
+        return self.checker.free(s.getX(), s.getY(), s.getYaw())
 
     def _state(self, pose):
         s = self.si.allocState()
@@ -130,6 +143,7 @@ class BasePlanner:
              spacing: float = 0.05) -> BasePath:
         """A smoothed path from ``start`` to ``goal`` (x, y, yaw), as poses about ``spacing`` apart."""
         t0 = time.perf_counter()
+        self._budget.start()
         for pose, what in ((start, "start"), (goal, "goal")):
             failure = self._check(pose, what)
             if failure is not None:
@@ -138,7 +152,7 @@ class BasePlanner:
         pdef.setStartAndGoalStates(self._state(start), self._state(goal))
         self._rrt.clear()
         self._rrt.setProblemDefinition(pdef)
-        status = self._rrt.solve(ob.timedPlannerTerminationCondition(time_budget))
+        status = self._rrt.solve(self._budget.until(time_budget - self._budget.spent()))
         plan_time = time.perf_counter() - t0
         if status.getStatus() != ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION:
             return BasePath(reason=Reason.TIME_BUDGET, plan_time=plan_time,
@@ -148,7 +162,7 @@ class BasePlanner:
         path = pdef.getSolutionPath()
         t1 = time.perf_counter()
         self._simplifier.reduceVertices(path)
-        ptc = ob.timedPlannerTerminationCondition(smooth_budget)
+        ptc = self._budget.until(smooth_budget)
         while not ptc() and path.getStateCount() > 2:
             if not self._simplifier.partialShortcutPath(path):
                 break
