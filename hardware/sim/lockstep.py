@@ -31,8 +31,14 @@ released.
 - *idle*: nothing physical pending: time follows the wall clock (the robot
   stands while software thinks), in one jump.
 
-``clock.robot_time()`` is the sum, with ``clock.motion_time()`` (racing and
-live) and ``clock.idle_time()`` (idle) as its parts (``clock.accounting()``
+That is ``timing="wall"``. The default, ``timing="repeatable"``, takes
+software to think in no time: outside racing the clock stands still (the
+wall time is still accounted as idle), so a closed-loop controller's
+commands land on the same robot times under any load, and a run repeats
+exactly (with the planners' budgets counted in work, ``planning.budget``).
+
+``clock.robot_time()`` is the sum of ``clock.motion_time()`` (racing and
+live) and ``clock.idle_time()`` (idle), its parts (``clock.accounting()``
 reads all three at one instant): the benchmark's honest robot time. Devices
 stamp with ``world.time``, so stamps and ``clock.now()`` agree.
 
@@ -78,6 +84,7 @@ from .world import World
 log = logging.getLogger("tablebot.sim.lockstep")
 
 STEP = 0.005                 # s of robot time per stepper increment
+TIMINGS = ("repeatable", "wall")
 BASE_WATCHDOG = 0.5          # s, as hardware.node.devices.DeviceServer
 FINAL = ("succeeded", "stopped", "aborted")
 _FRICTION_A = 0.03           # the gripper servo's current while it moves (as the emulator's)
@@ -89,9 +96,12 @@ class Lockstep:
 
     def __init__(self, scene: Scene, *, seed: int = 0, slip_probability: float = 0.0,
                  servo_map: servomap_module.ServoMap | None = None, node_config: NodeConfig | None = None,
-                 step: float = STEP, color_size: tuple[int, int] = (640, 480)):
+                 step: float = STEP, color_size: tuple[int, int] = (640, 480), timing: str = "repeatable"):
         if not 0.0 < step <= 0.05:
             raise ValueError(f"the lockstep step must be within (0, 0.05] s, got {step}")
+        if timing not in TIMINGS:
+            raise ValueError(f"lockstep timing must be one of {', '.join(TIMINGS)}, got {timing!r}")
+        self.repeatable = timing == "repeatable"
         self.map = servo_map or servomap_module.for_robot()
         self.cfg = node_config or NodeConfig()
         self.step = float(step)
@@ -129,7 +139,6 @@ class Lockstep:
         self.motion_time = 0.0
         self.idle_time = 0.0
         self._wall_mark = time.monotonic()
-        self._start = self.world.time
         self._running = True
         self._thread = threading.Thread(target=self._run, name="lockstep stepper", daemon=True)
         self._thread.start()
@@ -162,7 +171,8 @@ class Lockstep:
 
     # --------------------------------------------------------------- clock
     def catch_up(self) -> None:
-        """Account the wall time since the last step: live motion in steps, idle time in one jump.
+        """Account the wall time since the last step: live motion in steps, idle time in one jump
+        (repeatable timing: all of it idle, the clock standing).
 
         While the stepper races, it alone advances time (wall time spent racing is not robot time).
         """
@@ -170,7 +180,9 @@ class Lockstep:
         elapsed, self._wall_mark = now - self._wall_mark, now
         if elapsed <= 0.0 or self._held() or self._racing():
             return
-        if self._live():
+        if self.repeatable:
+            self.idle_time += elapsed
+        elif self._live():
             self.motion_time += elapsed
             while elapsed > 1e-9:
                 dt = min(self.step, elapsed)
@@ -212,8 +224,13 @@ class Lockstep:
         return len(self._waiting()) < len(self._waiters)
 
     def _racing(self) -> bool:
-        return bool(self._waiting()) or any(g.mode in ("trajectory", "stopping") for g in self.groups.values()) \
+        if self._waiting():
+            return True
+        open_loop = any(g.mode in ("trajectory", "stopping") for g in self.groups.values()) \
             or self.finger.moving or self._gripper_running()
+        # repeatable: a closed-loop command held meanwhile would move by however long the software
+        # takes to look again, so the clock waits for it to
+        return open_loop and not (self.repeatable and self._live())
 
     def _live(self) -> bool:
         return bool(self.base_command.any()) or any(g.mode == "stream" for g in self.groups.values())
@@ -233,7 +250,7 @@ class Lockstep:
                     self.cond.wait(0.001)
                     continue
                 if not self._racing():
-                    self.cond.wait(self.step if self._live() else None)
+                    self.cond.wait(self.step if self._live() and not self.repeatable else None)
                     continue
                 deadlines = self._waiting()
                 dt = min([self.step, *(d - self.world.time for d in deadlines)])
@@ -626,7 +643,7 @@ class LockstepClock:
         ls = self._ls
         with ls.cond:
             ls.catch_up()
-            return ls.world.time - ls._start
+            return ls.motion_time + ls.idle_time
 
     def motion_time(self) -> float:
         """Robot time spent with something physical pending (a motion, a held command, a sleep)."""
@@ -645,7 +662,7 @@ class LockstepClock:
         ls = self._ls
         with ls.cond:
             ls.catch_up()
-            return RobotTime(ls.world.time - ls._start, ls.motion_time, ls.idle_time)
+            return RobotTime(ls.motion_time + ls.idle_time, ls.motion_time, ls.idle_time)
 
     def runner_clock(self) -> RunnerClock:
         """The clock to give ``executive.Runner(..., clock=...)``: this time, wall-clock tick sleeps."""
@@ -656,15 +673,17 @@ class RunnerClock:
     """The runner's clock protocol (``now()``, ``sleep(seconds, wake_event)``) on lockstep time.
 
     Ticks are spaced in wall time (a wall sleep, woken early by a control), so a tree does not spin
-    through virtual time; what the run records is robot time. While a motion races, one tick period of
-    wall time spans more robot time: the runner counts those ticks as overruns.
+    through virtual time; what the run records is robot time, motion and idle (the world's clock
+    stands while software thinks in repeatable timing, this one does not: ticks and a tree's waits come
+    due). While a motion races, one tick period of wall time spans more robot time: the runner counts
+    those ticks as overruns.
     """
 
     def __init__(self, clock: LockstepClock):
         self._clock = clock
 
     def now(self) -> float:
-        return self._clock.now()
+        return self._clock.robot_time()
 
     def sleep(self, seconds: float, wake: threading.Event) -> None:
         if seconds > 0:

@@ -48,6 +48,11 @@ from scipy.spatial import cKDTree
 from planning.base.grid import OccupancyGrid
 from planning.failure import PlanningError, Reason, Result
 
+# Open3D's parallel reductions sum in an order that varies from run to run: the same scan's ICP pose
+# differed in its last bits, enough to flip a match near a threshold and a whole run after it. One
+# thread makes matches repeat, for 5 % more time on a 540-point scan (16.0 -> 16.8 ms). Process-wide.
+o3d.utility.set_max_threads(1)
+
 _FLOOR = 0.1  # m between the map's floor points (a constraint on height, roll and pitch only)
 _BASE_FLOOR = 0.25  # m between the floor points under the base (81 of them pin the same three)
 _FLOOR_Z = -1.0  # the floor patch sits a metre below the walls, so the two never pair up

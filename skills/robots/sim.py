@@ -21,12 +21,13 @@ anything starts:
 | key | meaning |
 |---|---|
 | ``scene`` | a scene file or a shipped scene's name (``table``, ``tidy``, ``mess``) |
-| ``seed`` | generate the scene from this seed (default 0; not with ``scene``) |
+| ``seed`` | generate the scene from this seed (default 0; not with ``scene``); in repeatable timing it seeds the planners too (0 for a scene file) |
 | ``state`` | ``tidy`` or ``mess`` (default ``mess``), for a generated scene |
 | ``location`` | lighting, paper location 1-5 (default: the scene's) |
 | ``slip_probability`` | chance that a grasp geometry allows slips anyway (default 0) |
 | ``knowledge`` | the site's database file, for the knowledge service (passed on) |
 | ``connect`` | ``sim`` only: a running ``sim serve`` endpoint instead of spawning one (the world keys then do not apply) |
+| ``timing`` | ``sim_lockstep`` only: ``repeatable`` (default: software thinks in no robot time and plan budgets count work, so a run repeats exactly under any load) or ``wall`` (robot time follows the wall clock while software thinks, as on the robot) |
 
 ``services.sim`` is the stage hand (``hardware.sim.stage``: ``load``,
 ``mess``, ``move``, ``truth``) for the demo, tests and benchmarks. It is not a
@@ -58,6 +59,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from planning.seeding import seed_ompl
 from skills.services import NAMES, Services
 
 ROBOT = "tablebot"
@@ -65,7 +67,8 @@ START_TIMEOUT = 120.0        # s for a spawned `sim serve` (imports, world, hard
 CONNECT_TIMEOUT = 5.0        # s for a running one to be seen
 STOP_TIMEOUT = 15.0          # s for a spawned `sim serve` to stop its hardware node and exit
 FAULT_CODES = ("hardware_error", "missing", "overcurrent", "bus", "internal")
-KEYS = ("scene", "seed", "state", "location", "knowledge", "connect", "slip_probability")
+KEYS = ("scene", "seed", "state", "location", "knowledge", "connect", "slip_probability", "timing")
+ONLY = {"connect": "sim", "timing": "sim_lockstep"}       # keys of one profile alone
 WORLD_KEYS = ("scene", "seed", "state", "location", "slip_probability")
 
 
@@ -87,10 +90,10 @@ class SimServices(Services):
 def check_config(config: Mapping[str, Any] | None, profile: str) -> dict[str, Any]:
     """The configuration with its values typed; ProfileError naming the key and what is allowed."""
     config = dict(config or {})
-    allowed = KEYS if profile == "sim" else tuple(k for k in KEYS if k != "connect")
+    allowed = tuple(k for k in KEYS if ONLY.get(k, profile) == profile)
     unknown = sorted(set(config) - set(allowed))
     if unknown:
-        hint = " ('connect' applies only to the sim profile)" if "connect" in unknown else ""
+        hint = "".join(f" ({k!r} applies only to the {ONLY[k]} profile)" for k in unknown if k in ONLY)
         raise ProfileError(f"robot profile {profile!r}: unknown configuration key(s) {', '.join(unknown)}{hint}; "
                            f"known: {', '.join(allowed)}")
 
@@ -116,6 +119,10 @@ def check_config(config: Mapping[str, Any] | None, profile: str) -> dict[str, An
         elif key == "state":
             if value not in ("tidy", "mess"):
                 raise bad(key, "'tidy' or 'mess'")
+            out[key] = value
+        elif key == "timing":
+            if value not in ("repeatable", "wall"):
+                raise bad(key, "'repeatable' or 'wall'")
             out[key] = value
         elif key == "slip_probability":
             try:
@@ -157,7 +164,11 @@ def lockstep(config: Mapping[str, Any] | None = None) -> SimServices:
     from hardware.sim.stage import Stagehand
 
     cfg = check_config(config, "sim_lockstep")
-    ls = Lockstep(scene_of(cfg), seed=cfg.get("seed", 0), slip_probability=cfg.get("slip_probability", 0.0))
+    cfg.setdefault("timing", "repeatable")
+    if cfg["timing"] == "repeatable":     # a scene file has no seed: the planners' generator needs one all the same
+        seed_ompl(cfg.get("seed", 0))
+    ls = Lockstep(scene_of(cfg), seed=cfg.get("seed", 0), slip_probability=cfg.get("slip_probability", 0.0),
+                  timing=cfg["timing"])
     services = SimServices(ls.devices, cfg, on_close=ls.close, sim=Stagehand(ls))
     ls.on_estop.append(services.estop_triggered)
     return services

@@ -23,7 +23,8 @@ token stops the arm with ``arm.stop()`` (the node's smooth stop on the
 path) and raises ``Cancelled`` once it has stopped. An object in the
 gripper is attached to the tool while carried.
 
-``build(services, config)``; config ``seed`` seeds OMPL.
+``build(services, config)``; config ``seed`` seeds OMPL, ``timing: repeatable``
+(the lockstep simulation's default) counts plan budgets in work, not wall seconds.
 """
 
 from __future__ import annotations
@@ -99,11 +100,21 @@ class Placed:
     pose: tuple[float, float, float] | None
 
 
+def ended(motion, within: float) -> bool:
+    """Whether ``motion`` ended within the next ``within`` s; it returns the instant it did (a sleep
+    would overshoot the end by a random part of a poll, and the run would not repeat)."""
+    try:
+        motion.wait(within)
+        return True
+    except TimeoutError:
+        return False
+
+
 class Motion:
     """The arm service; see the module docstring."""
 
     def __init__(self, arm, gripper, head, clock, localisation, knowledge, *, seed: int | None = None,
-                 margin: float = 0.01):
+                 margin: float = 0.01, repeatable: bool = False):
         self.arm, self.gripper, self.head, self.clock = arm, gripper, head, clock
         self.localisation = localisation
         self._knowledge = knowledge
@@ -114,7 +125,7 @@ class Motion:
             raise MotionError(f"the arm device's joints {names} are not the servo map's arm group {b.arm}")
         self.model = RobotModel(b.urdf, b.arm, locked=self._measured_locked(), margin=margin,
                                 limit_margin=LIMIT_MARGIN)
-        self.planner = ArmPlanner(self.model, seed=seed)
+        self.planner = ArmPlanner(self.model, seed=seed, repeatable=repeatable)
         self.ik = IK(self.model, TOOL)
         self.nozzle_ik = IK(self.model, NOZZLE)
         self.limits = JointLimits(SPEED * b.velocity, SPEED * b.acceleration)
@@ -262,13 +273,12 @@ class Motion:
         if token is not None and token.cancelled:
             raise Cancelled()
         motion = self.arm.follow(traj)
-        while not motion.done():
+        while not ended(motion, POLL):
             if token is not None and token.cancelled:
                 self.arm.stop("halted")
-                while not motion.done():
-                    self.clock.sleep(POLL)
+                while not ended(motion, POLL):
+                    pass
                 raise Cancelled()
-            self.clock.sleep(POLL)
         if motion.state != "succeeded":
             raise MotionError(f"{what} {motion.state}: {motion.reason or 'no reason given'}")
 
@@ -289,12 +299,11 @@ class Motion:
     def wait(self, motion, token, timeout: float = 10.0) -> str:
         """Wait for a gripper (or any) motion in robot time; raises Cancelled if the token is."""
         deadline = self.clock.now() + timeout
-        while not motion.done():
+        while not ended(motion, POLL):
             if token is not None and token.cancelled:
                 raise Cancelled()
             if self.clock.now() > deadline:
                 raise MotionError(f"motion {motion.id} did not finish within {timeout:.0f} s")
-            self.clock.sleep(POLL)
         return motion.state
 
     def touching(self, obj: SceneObject, within: float = 0.02) -> list[SceneObject]:
@@ -344,4 +353,4 @@ def pose2d(p) -> Pose2D:
 
 def build(services, config) -> Motion:
     return Motion(services.arm, services.gripper, services.head, services.clock, services.localisation,
-                  lambda: services.knowledge, seed=config.get("seed"))
+                  lambda: services.knowledge, seed=config.get("seed"), repeatable=config.get("timing") == "repeatable")

@@ -119,8 +119,10 @@ class Navigation:
 
     def __init__(self, base, clock, localisation, knowledge: Callable[[], object], *,
                  limits: BaseLimits = BaseLimits(v_max=0.4, w_max=0.8, a_max=0.4, j_max=2.0),
-                 margin: float = 0.05, dock_margin: float = 0.02, seed: int | None = None):
+                 margin: float = 0.05, dock_margin: float = 0.02, seed: int | None = None,
+                 repeatable: bool = False):
         self.base, self.clock, self.localisation = base, clock, localisation
+        self.repeatable = repeatable         # plan budgets counted in work (planning.budget), not wall seconds
         self._knowledge = knowledge
         self.limits, self.margin, self.dock_margin = limits, margin, dock_margin
         b = body()
@@ -297,7 +299,7 @@ class Navigation:
     def go(self, goals: list[Goal], token, progress: Callable[[float, str], None] | None = None) -> Pose2D:
         """Drive to the first of ``goals`` that can be planned to; the localised pose at the end."""
         grid, laser, tops = self.maps()
-        planner = BasePlanner(grid, self.footprint, margin=self.margin)
+        planner = BasePlanner(grid, self.footprint, margin=self.margin, repeatable=self.repeatable)
         start = self._undock(planner, laser, tops, token)
         failures = []
         for goal in goals:
@@ -464,4 +466,4 @@ class Navigation:
 
 def build(services, config) -> Navigation:
     return Navigation(services.base, services.clock, services.localisation, lambda: services.knowledge,
-                      seed=config.get("seed"))
+                      seed=config.get("seed"), repeatable=config.get("timing") == "repeatable")

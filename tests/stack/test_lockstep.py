@@ -11,7 +11,7 @@ import pytest
 from stack_helpers import between_the_fingers, cubic, smooth_trajectory
 from hardware.clients import CommandRefused
 from hardware.interfaces import Base, Camera, EmergencyStop, Gripper, JointGroup, Laser, Vacuum
-from skills.robots.sim import ProfileError, lockstep
+from skills.robots.sim import ProfileError, check_config, lockstep
 from skills.services import NAMES
 
 
@@ -102,15 +102,35 @@ def test_a_drive_paced_by_the_clock_moves_the_base_and_the_watchdog_stops_a_sile
         lock.clock.sleep(0.1)
     lock.base.stop()
     moved = world.base.pose - start
-    # The sleeps give exactly 2 s; between them the loop's own wall time counts too, the base moving as
-    # commanded (as on the robot): a fraction of a millisecond an iteration, more on a loaded machine.
-    assert -0.45 < moved[0] <= -0.4 + 1e-9 and abs(moved[1]) < 1e-9
+    # The sleeps give exactly 2 s, and the loop's own wall time none (repeatable timing, the default).
+    assert moved[0] == pytest.approx(-0.4, abs=1e-9) and abs(moved[1]) < 1e-9
     odometry = lock.base.odometry().pose[0]
     assert odometry != moved[0] and abs(odometry - moved[0]) < 0.05   # drifts (1 cm/sqrt(s) random walk, 1 % scale)
     start = world.base.pose.copy()
     lock.base.command_velocity(-0.2, 0.0, 0.0)             # one command, then silence
     lock.clock.sleep(2.0)
     assert world.base.pose[0] - start[0] == pytest.approx(-0.2 * 0.5, abs=0.002)   # 0.5 s watchdog
+
+
+@pytest.mark.parametrize("timing", ["repeatable", "wall"])
+def test_software_thinks_in_no_robot_time_only_in_repeatable_timing(timing):
+    """A base holding a velocity while software thinks (a wall sleep): in wall timing it drives on as on
+    the robot; in repeatable timing the clock and the base wait, the wall time counted as idle."""
+    services = lockstep({"seed": 1, "state": "tidy", "timing": timing})
+    try:
+        world, clock = world_of(services), services.clock
+        services.base.command_velocity(-0.2, 0.0, 0.0)
+        t0, idle0, start = clock.now(), clock.idle_time(), world.base.pose.copy()
+        time.sleep(0.2)
+        thought = clock.now() - t0
+        moved = world.base.pose[0] - start[0]
+        if timing == "repeatable":
+            assert thought == 0.0 and moved == 0.0 and clock.idle_time() - idle0 >= 0.2
+        else:
+            assert thought >= 0.2 and moved == pytest.approx(-0.2 * thought, abs=0.002)
+        services.base.stop()
+    finally:
+        services.close()
 
 
 def test_closing_the_gripper_on_an_object_holds_it_and_opening_lets_go(lock):
@@ -206,6 +226,10 @@ def test_configuration_errors_name_the_key():
         lockstep({"colour": "red"})
     with pytest.raises(ProfileError, match="'connect' applies only to the sim profile"):
         lockstep({"connect": "tcp/127.0.0.1:7447"})
+    with pytest.raises(ProfileError, match="timing must be 'repeatable' or 'wall', got 'fast'"):
+        lockstep({"timing": "fast"})
+    with pytest.raises(ProfileError, match="'timing' applies only to the sim_lockstep profile"):
+        check_config({"timing": "wall"}, "sim")
     with pytest.raises(ProfileError, match="location must be an integer 1-5, got 9"):
         lockstep({"location": 9})
     with pytest.raises(ProfileError, match="give scene or seed, not both"):
