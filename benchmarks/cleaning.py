@@ -11,20 +11,29 @@ robot time and wall time per episode (and their ratio), the robot's own
 verdict (clean_table's exit) and, for each failed episode, what was wrong.
 
 The default robot is ``sim_lockstep`` (the same world, skills and
-planners, in virtual time); ``--robot sim`` runs the whole stack in real
-time (Zenoh, hardware node, emulated servos), for a few episodes.
+planners, in virtual time) with repeatable timing, so an episode's result
+is a function of its seed and the code: each episode runs in a fresh
+process (OMPL's generator is process-wide: a batch must not change what
+one seed gives), ``--jobs`` of them at once (wall time then counts the
+shared cores: measure it with one job). ``--timing wall`` lets robot time
+follow the wall clock while software thinks, as on the robot; ``--robot
+sim`` runs the whole stack in real time (Zenoh, hardware node, emulated
+servos), for a few episodes.
 
     .venv/bin/python benchmarks/cleaning.py [--episodes N] [--seed S] [--quick] [--json FILE]
-                                            [--robot sim_lockstep|sim] [--records DIR]
+                                            [--robot sim_lockstep|sim] [--timing repeatable|wall]
+                                            [--jobs N] [--records DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,13 +68,13 @@ def run_tree(services, name: str, params: dict, record: Path | None, weighings: 
     return runner.run(), failures
 
 
-def episode(seed: int, robot: str, rounds: int, work: Path, records: Path | None) -> dict:
+def episode(seed: int, robot: str, timing: str, rounds: int, work: Path, records: Path | None) -> dict:
     """Learn, mess, clean and grade one seeded scene on a fresh robot."""
     scene = work / f"tidy_{seed}.yaml"
     scene.write_text(generate.tidy(seed, graspable=True).to_yaml())
     started = time.perf_counter()
-    services = (lockstep if robot == "sim_lockstep" else full_stack)(
-        {"scene": str(scene), "knowledge": str(work / f"site_{seed}.db")})
+    config = {"scene": str(scene), "knowledge": str(work / f"site_{seed}.db")}
+    services = lockstep({**config, "timing": timing}) if robot == "sim_lockstep" else full_stack(config)
     robot_start = _robot_time(services)
     out: dict = {"seed": seed}
     try:
@@ -148,22 +157,30 @@ def main(argv=None) -> int:
     p.add_argument("--robot", choices=("sim_lockstep", "sim"), default="sim_lockstep")
     p.add_argument("--rounds", type=int, default=3, help="clean_table's max_rounds (default 3)")
     p.add_argument("--records", type=Path, help="keep each run's record here (default: none)")
+    p.add_argument("--timing", choices=("repeatable", "wall"), default="repeatable",
+                   help="sim_lockstep's timing (default repeatable: a seed's episode is the same every run)")
+    p.add_argument("--jobs", type=int, default=1, help="episodes at once, each in its own process (default 1)")
     args = p.parse_args(argv)
     n = 3 if args.quick else args.episodes
-    if n < 1:
-        p.error("--episodes must be at least 1")
+    if n < 1 or args.jobs < 1:
+        p.error("--episodes and --jobs must be at least 1")
     episodes = []
     print(f"{'seed':>5} {'result':>8} {'known':>6} {'rubbish':>8} {'debris':>7} {'robot s':>8} {'wall s':>7}  "
           f"verdict  problems", flush=True)
-    with tempfile.TemporaryDirectory(prefix="tablebot-cleaning-") as tmp:
-        for k in range(n):
-            e = episode(args.seed + k, args.robot, args.rounds, Path(tmp), args.records)
+    with tempfile.TemporaryDirectory(prefix="tablebot-cleaning-") as tmp, \
+            ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn"),
+                                max_tasks_per_child=1) as pool:
+        runs = [pool.submit(episode, args.seed + k, args.robot, args.timing, args.rounds, Path(tmp), args.records)
+                for k in range(n)]
+        for run in runs:
+            e = run.result()
             episodes.append(e)
             print(f"{e['seed']:>5} {'ok' if e['success'] else 'FAIL':>8} {_yes(e['known']):>6} "
                   f"{_yes(e['rubbish']):>8} {e['debris_removed'] * 100:>6.0f}% {e['robot_time']:>8.1f} "
                   f"{e['wall_time']:>7.1f}  {e['verdict']:<8} {'; '.join(e['problems'])[:150]}", flush=True)
     s = summary(episodes)
-    print(f"\n{s['episodes']} episodes ({args.robot}, seeds {args.seed}-{args.seed + n - 1}): "
+    timing = f", {args.timing} timing" if args.robot == "sim_lockstep" else ""
+    print(f"\n{s['episodes']} episodes ({args.robot}{timing}, seeds {args.seed}-{args.seed + n - 1}): "
           f"success {s['success_rate'] * 100:.0f} % (goal >= 98 %; the paper's robot 70 %)")
     print(f"  known objects back {s['known_rate'] * 100:.0f} %, rubbish in the right bin {s['rubbish_rate'] * 100:.0f} %, "
           f"debris >= 95 % removed {s['debris_rate'] * 100:.0f} %, robot said tidy {s['verdict_tidy_rate'] * 100:.0f} %")
@@ -176,8 +193,9 @@ def main(argv=None) -> int:
               f"{s['weighing_error_max'] * 1e3:.1f} g; the weight changed the NIR's bin "
               f"{s['weighings_changing_the_bin']} times")
     if args.json:
-        args.json.write_text(json.dumps({"robot": args.robot, "seed": args.seed, "rounds": args.rounds,
-                                         "summary": s, "episodes": episodes}, indent=1))
+        args.json.write_text(json.dumps({"robot": args.robot, "timing": args.timing, "jobs": args.jobs,
+                                         "seed": args.seed, "rounds": args.rounds, "summary": s,
+                                         "episodes": episodes}, indent=1))
     return 0
 
 
