@@ -17,5 +17,5 @@ def seed_ompl(seed: int) -> None:
     """Seed OMPL's process-wide RNG; effective only the first time and before anything sampled."""
     global _seeded
     if not _seeded:
-        ou.RNG.setSeed(int(seed))
+        ou.RNG.setSeed(max(1, int(seed)))       # OMPL takes 0 as 1, with a warning
         _seeded = True

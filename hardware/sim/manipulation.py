@@ -22,7 +22,10 @@ ends: inside a bin's opening (less the object's own radius) it is in the
 bin; over the rim it bounces off onto the floor; over a table top it
 stands there, upright, at the yaw it had, on whatever is under its centre
 (the top, or an object: a cup let go over a plate stands on the plate);
-otherwise it lies on the floor.
+otherwise it lies on the floor. A held object follows the tool rigidly,
+also into a table top: one let go with its bottom below the top, but not
+all of it, stands on the top (a real one would have slid up between the
+fingers as they pressed it down).
 
 **Vacuum.** With suction on, the nozzle's mouth sweeps a capsule (its path
 since the last step, radius ``VACUUM_RADIUS``); debris particles inside it
@@ -132,15 +135,18 @@ class Hand:
         world.set_pose(name, world.object_pose(name), held=True)
 
 
-def landing(world, start: np.ndarray, velocity: np.ndarray, radius: float):
-    """Where a released object ends: ('bin', name, xy) | ('table', name, xy) | ('floor', None, xy)."""
+def landing(world, start: np.ndarray, velocity: np.ndarray, radius: float, height: float = 0.0):
+    """Where a released object ends: ('bin', name, xy) | ('table', name, xy) | ('floor', None, xy).
+
+    ``start`` is the object's bottom centre, ``height`` how tall it is.
+    """
     events = []
 
-    def crossing(z_level):
+    def crossing(z_level, sunk: float = SETTLE):
         # solve start_z + vz t - g t^2 / 2 = z_level for the descending root
         a, b, c = -GRAVITY / 2, velocity[2], start[2] - z_level
-        if -SETTLE <= c < 0:
-            c = 0.0         # let go standing on that surface, a rounding error below it: not under it
+        if -sunk <= c < 0:
+            c = 0.0         # let go standing on that surface, or pressed into it: not under it
         disc = b * b - 4 * a * c
         if disc < 0:
             return None
@@ -164,7 +170,7 @@ def landing(world, start: np.ndarray, velocity: np.ndarray, radius: float):
             events.append((t, "floor", None, np.asarray(b.position) + away * (spec.radius + radius + 0.01)))
     for tp in world.scene.tables:
         spec = tp.spec
-        t = crossing(spec.height)
+        t = crossing(spec.height, max(SETTLE, height))
         if t is None:
             continue
         xy = at(t)

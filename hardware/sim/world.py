@@ -319,7 +319,7 @@ class World:
         speed = float(np.linalg.norm(velocity))
         v = velocity if speed >= THROW_SPEED else np.zeros(3)
         size = o.item.size
-        kind, where, xy = landing(self, o.pose[:3, 3], v, float(min(size[0], size[1]) / 2))
+        kind, where, xy = landing(self, o.pose[:3, 3], v, float(min(size[0], size[1]) / 2), float(size[2]))
         if kind == "bin":
             self.set_pose(name, upright(o.pose, xy, 0.005), bin=where)
         elif kind == "table":

@@ -203,6 +203,23 @@ def test_an_object_let_go_a_rounding_error_below_the_top_stands_on_it(can_world)
     assert np.allclose(truth.pose[:2, 3], pose[:2, 3])
 
 
+def test_an_object_pressed_into_the_top_stands_on_it_and_one_under_the_top_falls(can_world):
+    """A held object follows the tool into the top (a set-down a few millimetres too low, seed 9's block):
+    let go there it stands on the top, as a real one would have slid up between the fingers; one wholly
+    below the top's level (beside the table, say) is not on it."""
+    pose = can_world.object_pose("cola_can").copy()
+    pose[2, 3] = 0.72 - 0.0027
+    can_world.set_pose("cola_can", pose, held=True)
+    can_world.release("cola_can", np.zeros(3))
+    truth = can_world.ground_truth().object("cola_can")
+    assert truth.table == "table" and truth.pose[2, 3] == pytest.approx(0.72)
+    assert np.allclose(truth.pose[:2, 3], pose[:2, 3])
+    pose[2, 3] = 0.72 - 0.13                                # the can is 12 cm tall: all of it under the top
+    can_world.set_pose("cola_can", pose, held=True)
+    can_world.release("cola_can", np.zeros(3))
+    assert can_world.ground_truth().object("cola_can").table is None
+
+
 def test_a_grip_near_the_full_opening_is_let_go_when_the_fingers_open_fully(can_world):
     """A grip within the release margin of the full opening (a mug across its handle, a box across a
     corner) has no margin left to open into: fingers at their stop let go of it all the same."""
