@@ -618,6 +618,7 @@ DEBRIS_VARIANTS = {
     "no rise test": TableModelParams(max_rise=float("inf")),
     "rise test at 3 mm": TableModelParams(max_rise=0.003),
     "weak pixels (margin < 7) within 1 cm grow a region": TableModelParams(grow=0.01, grow_margin=7.0),
+    "regions from 1 cm^2 and 4 pixels": TableModelParams(min_area=1e-4, min_pixels=4),
     "colour grid, hue, saturation + NIR (notes)": TableModelParams(hue="linear"),
     "colour grid, colour only": TableModelParams(use_nir=False),
     "colour grid, NIR only": TableModelParams(use_color=False),
