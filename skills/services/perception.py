@@ -948,8 +948,11 @@ class _Cluster:
 
     @property
     def yaw_period(self) -> float:
-        """The footprint's symmetry: a whole turn if views agree on a handle; else the most seen,
-        unless its yaw cannot be trusted (then 0, round).
+        """The footprint's symmetry: a whole turn if two views agree on a handle (or the one view
+        there is saw one); else the most seen, unless its yaw cannot be trusted (then 0, round).
+
+        One view's handle among several is not enough: a block's corner once passed for one, and
+        the block was turned 70 deg to face it.
 
         A round thing's footprint is often not quite round in one view (part
         of it hidden), so it is round if a third of the views saw it round,
@@ -957,7 +960,7 @@ class _Cluster:
         (the catalogue's boxes are square, or 1.5 times longer than wide).
         """
         handled = [o.yaw for _, o in self.members if o.yaw_period == TURN]
-        if handled and _spread(handled, TURN) <= YAW_NOISE:
+        if len(handled) >= min(2, len(self.members)) and _spread(handled, TURN) <= YAW_NOISE:
             return TURN     # a handle seen, and seen alike: no round thing shows one (perception.heading)
         periods = [float(o.yaw_period) for _, o in self.members if o.yaw_period != TURN]
         if not periods or 3 * periods.count(0.0) >= len(periods):

@@ -104,6 +104,18 @@ def test_a_mug_s_yaw_is_that_of_the_views_that_saw_its_handle():
     assert torn.yaw_period == 0.0
 
 
+def test_one_view_s_handle_among_several_does_not_make_a_mug():
+    """A block seen from eight views, one of which took a corner for a handle (as in a learning from a long
+    side): not turned to face it; an object seen once, with its handle, is a mug."""
+    turn = 2 * math.pi
+    block = [_object(0, 0, yaw=0.95, size=(0.095, 0.069, 0.065), period=turn)] + \
+        [_object(0, 0, yaw=y, size=(0.09, 0.07, 0.065), period=p) for y, p in
+         ((-0.62, math.pi), (0.0, 0.0), (0.98, math.pi), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.94, math.pi))]
+    assert _Cluster(list(enumerate(block))).yaw_period != turn
+    once = _Cluster([(0, _object(0, 0, yaw=2.0, period=turn))])
+    assert once.yaw_period == turn and once.yaw == pytest.approx(2.0)
+
+
 def test_the_union_of_visible_tops_gives_the_table_frame():
     near = np.array([[-0.6, -0.4], [0.2, -0.4], [0.2, 0.4], [-0.6, 0.4]])       # the near part of a top...
     far = np.array([[-0.2, -0.4], [0.6, -0.4], [0.6, 0.4], [-0.2, 0.4]])        # ...and its far part
