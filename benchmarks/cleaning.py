@@ -178,6 +178,8 @@ def main(argv=None) -> int:
             print(f"{e['seed']:>5} {'ok' if e['success'] else 'FAIL':>8} {_yes(e['known']):>6} "
                   f"{_yes(e['rubbish']):>8} {e['debris_removed'] * 100:>6.0f}% {e['robot_time']:>8.1f} "
                   f"{e['wall_time']:>7.1f}  {e['verdict']:<8} {'; '.join(e['problems'])[:150]}", flush=True)
+            if args.json:       # after every episode: a long run cut short keeps what it measured
+                _write(args, episodes, complete=len(episodes) == n)
     s = summary(episodes)
     timing = f", {args.timing} timing" if args.robot == "sim_lockstep" else ""
     print(f"\n{s['episodes']} episodes ({args.robot}{timing}, seeds {args.seed}-{args.seed + n - 1}): "
@@ -192,11 +194,16 @@ def main(argv=None) -> int:
         print(f"  weighings {s['weighings']}: error mean {s['weighing_error_mean'] * 1e3:.1f} g, max "
               f"{s['weighing_error_max'] * 1e3:.1f} g; the weight changed the NIR's bin "
               f"{s['weighings_changing_the_bin']} times")
-    if args.json:
-        args.json.write_text(json.dumps({"robot": args.robot, "timing": args.timing, "jobs": args.jobs,
-                                         "seed": args.seed, "rounds": args.rounds, "summary": s,
-                                         "episodes": episodes}, indent=1))
     return 0
+
+
+def _write(args, episodes: list[dict], complete: bool) -> None:
+    """The figures so far, replacing the file whole (written aside, then renamed)."""
+    data = {"robot": args.robot, "timing": args.timing, "jobs": args.jobs, "seed": args.seed,
+            "rounds": args.rounds, "complete": complete, "summary": summary(episodes), "episodes": episodes}
+    part = args.json.with_name(args.json.name + ".part")
+    part.write_text(json.dumps(data, indent=1))
+    part.replace(args.json)
 
 
 def _yes(flag: bool) -> str:
