@@ -121,8 +121,9 @@ def check_config(config: Mapping[str, Any] | None, profile: str) -> dict[str, An
                 raise bad(key, "'tidy' or 'mess'")
             out[key] = value
         elif key == "timing":
-            if value not in ("repeatable", "wall"):
-                raise bad(key, "'repeatable' or 'wall'")
+            from hardware.sim.lockstep import TIMINGS
+            if value not in TIMINGS:
+                raise bad(key, " or ".join(repr(t) for t in TIMINGS))
             out[key] = value
         elif key == "slip_probability":
             try:

@@ -276,8 +276,7 @@ class Motion:
         while not ended(motion, POLL):
             if token is not None and token.cancelled:
                 self.arm.stop("halted")
-                while not ended(motion, POLL):
-                    pass
+                motion.wait()              # the smooth stop on the path
                 raise Cancelled()
         if motion.state != "succeeded":
             raise MotionError(f"{what} {motion.state}: {motion.reason or 'no reason given'}")
