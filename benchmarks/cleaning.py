@@ -45,6 +45,7 @@ from executive.record import RunRecord  # noqa: E402
 from executive.runner import Runner  # noqa: E402
 from hardware.sim import catalogue, generate  # noqa: E402
 from hardware.sim.grade import grade  # noqa: E402
+from hardware.sim.lockstep import TIMINGS  # noqa: E402
 from hardware.sim.mass import mass  # noqa: E402
 from skills.robots.sim import full_stack, lockstep  # noqa: E402
 
@@ -157,7 +158,7 @@ def main(argv=None) -> int:
     p.add_argument("--robot", choices=("sim_lockstep", "sim"), default="sim_lockstep")
     p.add_argument("--rounds", type=int, default=3, help="clean_table's max_rounds (default 3)")
     p.add_argument("--records", type=Path, help="keep each run's record here (default: none)")
-    p.add_argument("--timing", choices=("repeatable", "wall"), default="repeatable",
+    p.add_argument("--timing", choices=TIMINGS, default="repeatable",
                    help="sim_lockstep's timing (default repeatable: a seed's episode is the same every run)")
     p.add_argument("--jobs", type=int, default=1, help="episodes at once, each in its own process (default 1)")
     args = p.parse_args(argv)
