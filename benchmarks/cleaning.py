@@ -95,10 +95,13 @@ def episode(seed: int, robot: str, timing: str, rounds: int, work: Path, records
         cleaned, failures = run_tree(services, "clean_table", {"max_rounds": rounds},
                                      records / f"{seed}-clean_table" if records else None, weighings)
         out["weighings"] = weighings
-        g = grade(tidy, services.sim.truth())
+        now = services.sim.truth()
+        g = grade(tidy, now)
         out.update(known_in_place=list(g.known_count), rubbish_in_bin=list(g.rubbish_count))
         out.update(success=g.success, known=g.known, rubbish=g.rubbish, debris=g.debris,
-                   debris_removed=round(g.debris_removed, 4), verdict=cleaned.result, problems=g.problems,
+                   debris_removed=round(g.debris_removed, 4),
+                   debris_particles_removed=round(1.0 - now["debris_particles_remaining"], 4),
+                   verdict=cleaned.result, problems=g.problems,
                    last_failures=failures[-3:])
     finally:
         out["robot_time"] = round(_robot_time(services) - robot_start, 1)

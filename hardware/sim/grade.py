@@ -8,7 +8,8 @@ dictionaries: the tidy table when it was learned, the world after
   ``yaw_tolerance`` (15 deg) of its tidy pose; a round object's yaw does
   not count, a box's counts modulo half a turn (a square box's a quarter);
 - every rubbish item in the bin its material calls for (burnable or not);
-- at least ``debris_removed`` (95 %) of the spilt debris gone.
+- at least ``debris_removed`` (95 %) of the spilt debris area gone (the particles'
+  footprints: a flake counts for more than a grain of salt).
 
 The robot never sees this: it judges itself with ``verify_tidy``.
 """
@@ -28,7 +29,7 @@ class Grade:
     known: bool
     rubbish: bool
     debris: bool
-    debris_removed: float                                 # fraction of the spilt particles gone
+    debris_removed: float                                 # share of the spilt area gone (particle footprints)
     problems: list[str] = field(default_factory=list)     # one line per object or criterion that failed
     known_count: tuple[int, int] = (0, 0)                 # known objects in place, of all
     rubbish_count: tuple[int, int] = (0, 0)               # rubbish items in their bin, of all

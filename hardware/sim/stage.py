@@ -36,9 +36,11 @@ null), ``tables`` ([{name, kind, pose: [x, y, yaw], size: [x, y], height}]),
 ``bins`` ([{name, kind, position: [x, y], accepts: burnable or unburnable}]), ``objects``
 ([{name, item, kind, category, material, burnable, position: [x, y, z],
 orientation: [qx, qy, qz, qw], table, table_pose: [x, y, yaw] or null,
-held, bin}]), ``debris`` ([{name, kind, table, particles, initial,
-box_table: [x0, y0, x1, y1] or null}]) and ``debris_remaining`` (particles
-left / spilt, over all spills; 0 without debris). A served truth may add
+held, bin}]), ``debris`` ([{name, kind, table, particles, initial, area,
+initial_area (m^2 the particles cover), box_table: [x0, y0, x1, y1] or null}]),
+``debris_remaining`` (the area left / the area spilt, over all spills; 0
+without debris) and ``debris_particles_remaining`` (the same counted in
+particles, which weighs a fine powder's many grains over a few flakes). A served truth may add
 ``servo_goals`` when asked (``SimHost``).
 """
 
@@ -111,9 +113,11 @@ def truth_dict(world: World) -> dict:
                             "table_pose": None if o.table_pose is None else _r(o.table_pose),
                             "held": bool(o.held), "bin": o.bin})
         debris = [{"name": d.name, "kind": d.kind, "table": d.table, "particles": int(d.particles),
-                   "initial": int(d.initial), "box_table": None if d.box_table is None else _r(d.box_table)}
+                   "initial": int(d.initial), "area": round(d.area, 8), "initial_area": round(d.initial_area, 8),
+                   "box_table": None if d.box_table is None else _r(d.box_table)}
                   for d in truth.debris]
-        spilt = sum(d["initial"] for d in debris)
+        spilt = sum(d.initial_area for d in truth.debris)
+        grains = sum(d["initial"] for d in debris)
         return {
             "v": VERSION, "stamp": float(world.time), "scene": world.scene.name,
             "location": int(world.lighting.location),
@@ -125,7 +129,8 @@ def truth_dict(world: World) -> dict:
             "bins": [{"name": b.name, "kind": b.kind, "position": _r(b.position),
                       "accepts": item(b.kind, BinKind).accepts} for b in world.scene.bins],
             "objects": objects, "debris": debris,
-            "debris_remaining": sum(d["particles"] for d in debris) / spilt if spilt else 0.0,
+            "debris_remaining": sum(d.area for d in truth.debris) / spilt if spilt else 0.0,
+            "debris_particles_remaining": sum(d["particles"] for d in debris) / grains if grains else 0.0,
         }
 
 

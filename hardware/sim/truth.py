@@ -60,6 +60,8 @@ class DebrisTruth:
     instance: int
     particles: int            # remaining
     initial: int
+    area: float               # m^2 the remaining particles cover (their footprints summed)
+    initial_area: float       # m^2 the spilt ones covered
     box_table: tuple[float, float, float, float] | None   # xmin, ymin, xmax, ymax in the table frame
     box_world: tuple[float, float, float, float] | None   # the same in world x, y
 

@@ -83,6 +83,7 @@ class _SpillState:
         self.p = {k: v[on_top] for k, v in p.items()}
         self.alive = np.ones(int(on_top.sum()), bool)
         self.initial = len(self.alive)
+        self.footprints = 0.65 * self.p["sizes"] ** 2          # m^2 each (a hexagon of its diameter)
 
     def world_xy(self, table_frame: np.ndarray) -> np.ndarray:
         c = self.p["centres"]
@@ -523,6 +524,7 @@ class World:
                     bw = (float(w[:, 0].min()), float(w[:, 1].min()), float(w[:, 0].max()), float(w[:, 1].max()))
                 else:
                     bt = bw = None
-                debris.append(DebrisTruth(s.name, s.kind, s.table, s.instance, int(s.alive.sum()), s.initial, bt, bw))
+                debris.append(DebrisTruth(s.name, s.kind, s.table, s.instance, int(s.alive.sum()), s.initial,
+                                          float(s.footprints[s.alive].sum()), float(s.footprints.sum()), bt, bw))
             return GroundTruth(self.time, tuple(float(v) for v in self.base.pose), tuple(objs), tuple(debris),
                                dict(self.entities), self.truth_recorder, self.token)

@@ -149,6 +149,33 @@ def test_vacuum_removes_debris_it_passes_over_at_working_height():
     assert truth.instance not in ids
 
 
+def test_debris_left_is_the_share_of_the_spilt_area_not_of_the_grains():
+    """Flakes and salt spilt over equal areas: vacuuming the flakes leaves about half the area, though
+    salt has fifty times their grains (the benchmark's criterion is debris area removed)."""
+    from hardware.sim.stage import truth_dict
+
+    scene = bare_scene()
+    scene.spill("paper_scraps", (-0.45, 0.0), radius=0.03, seed=1)
+    scene.spill("salt", (-0.45, 0.25), radius=0.03, seed=2)
+    world = World(scene)
+    flakes, salt = world.ground_truth().debris
+    assert salt.initial > 20 * flakes.initial
+    nozzle_down = np.diag([-1.0, 1.0, -1.0])
+    spill = np.array([1.55, 0.0, 0.72])
+    move_tool(world, spill + [-0.05, 0.08, 0.01], rotation=nozzle_down, frame="vacuum_nozzle")
+    world.vacuum.set_suction(True)
+    for dx in np.arange(-0.05, 0.051, 0.02):
+        move_tool(world, spill + [dx, 0.08, 0.01], rotation=nozzle_down, frame="vacuum_nozzle", steps=2)
+        move_tool(world, spill + [dx, -0.08, 0.01], rotation=nozzle_down, frame="vacuum_nozzle", steps=8)
+    truth = truth_dict(world)
+    gone, kept = truth["debris"]
+    assert gone["particles"] == 0 and gone["area"] == 0.0 and kept["area"] == kept["initial_area"]
+    share = kept["initial_area"] / (gone["initial_area"] + kept["initial_area"])
+    assert 0.3 < share < 0.7
+    assert truth["debris_remaining"] == pytest.approx(share)
+    assert truth["debris_particles_remaining"] > 0.9
+
+
 def test_top_grasp_of_a_box_lifts_it():
     scene = bare_scene()
     scene.place("tea_box", (-0.45, 0.1))              # 0.07 x 0.12 x 0.07: grasp across its 0.07 side
