@@ -84,6 +84,26 @@ class Table:
         hull = cv2.convexHull(np.vstack([self.polygon, rect]).astype(np.float32))[:, 0].astype(np.float64)
         return replace(self, polygon=hull, _rasters={})
 
+    def near_part(self, viewpoint: np.ndarray, share: float) -> "Table":
+        """This top cut to ``share`` of its depth, measured from its edge nearest ``viewpoint`` (world).
+
+        The depth runs along the table axis the viewpoint lies furthest out on.
+        Seen from beside the table, the far half lies at a grazing angle, where
+        a centimetre of error in the plane or the frame carries pixels of the
+        far rim and beyond onto the top; a view trusted only for its near part
+        leaves the rest to a view from the other side.
+        """
+        if share >= 1.0:
+            return self
+        p = self.to_table(np.asarray(viewpoint, dtype=np.float64))[:2]
+        lo, hi = self.polygon.min(axis=0), self.polygon.max(axis=0)
+        centre, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, 1e-9)
+        axis = int(np.argmax(np.abs(p - centre) / half))
+        sign = 1.0 if p[axis] >= centre[axis] else -1.0
+        near = hi[axis] if sign > 0 else lo[axis]
+        bound = near - sign * share * (hi[axis] - lo[axis])
+        return replace(self, polygon=_clipped(self.polygon, axis, bound, sign), _rasters={})
+
     def yaw_of(self, world_yaw: float) -> float:
         """A world-frame heading about z expressed as a table-frame yaw."""
         x_axis = self.pose[:3, 0]
@@ -172,6 +192,19 @@ def _planar(x: float, y: float, yaw: float) -> np.ndarray:
 
 def _wrap(a):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _clipped(polygon: np.ndarray, axis: int, bound: float, sign: float) -> np.ndarray:
+    """The convex ``polygon`` where ``sign * (coordinate[axis] - bound) >= 0`` (one Sutherland-Hodgman pass)."""
+    side = sign * (polygon[:, axis] - bound)
+    out = []
+    for k in range(len(polygon)):
+        a, b, sa, sb = polygon[k - 1], polygon[k], side[k - 1], side[k]
+        if (sa >= 0) != (sb >= 0):
+            out.append(a + (b - a) * (sa / (sa - sb)))
+        if sb >= 0:
+            out.append(b)
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
 
 
 def _raster(polygon: np.ndarray, margin: float, cell: float) -> tuple[np.ndarray, np.ndarray]:

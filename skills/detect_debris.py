@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pydantic import Field
+
 from executive import Skill, Status
 from skills.services.perception import PerceptionError
 from skills.types import DebrisRegion, Observation, SceneObject, TableEstimate
@@ -16,6 +18,11 @@ class DetectDebris(Skill):
     table-frame box is where to vacuum. No debris is not a failure.
     """
 
+    class Params(Skill.Params):
+        near_part: float = Field(1.0, gt=0.0, le=1.0)
+        """Share (0-1] of the table's depth searched, from the edge nearest the camera: a view from a
+        long side sees its far half at a grazing angle, and leaves it to the view from the other side."""
+
     inputs = {"observation": Observation, "table": TableEstimate, "objects": list[SceneObject]}
     outputs = {"debris": list[DebrisRegion]}
     services = ("perception",)
@@ -23,7 +30,8 @@ class DetectDebris(Skill):
     def start(self) -> None:
         observation, table, objects = self.read("observation"), self.read("table"), self.read("objects")
         perception = self.service("perception")
-        self.job = self.spawn(lambda token: perception.debris(observation, table, objects))
+        near_part = self.params.near_part
+        self.job = self.spawn(lambda token: perception.debris(observation, table, objects, near_part))
 
     def update(self) -> Status:
         if not self.job.done():

@@ -5,7 +5,8 @@ doc: >
   et al. 2013). Each round looks at the table from the views it was learned
   from, one view at a time, and tidies what that view shows: rubbish first
   (its material decides the bin), then the debris is vacuumed, then the known
-  objects go back to their places (those in place are left). Then the table is
+  objects go back to their places (those in place are left). Then the debris
+  the views missed is looked for from both long sides, and the table is
   verified from all the views at once; while it is not tidy the robot goes
   round again, up to max_rounds, and fails saying what is still wrong.
 
@@ -71,6 +72,11 @@ root:
                               max_table_offset: ${max_table_offset}
                               grasp_attempts: ${grasp_attempts}
                             remap: {view: $view, robot_pose: $robot_pose}
+                    # What the views miss (behind the objects, the far end's specks) from beside the table.
+                    - subtree:
+                        tree: sweep_debris
+                        params: {table: "${table}", max_table_offset: "${max_table_offset}"}
+                        remap: {robot_pose: $robot_pose}
                     - subtree:
                         tree: verify_table
                         params: {table: "${table}", views: "${views}"}

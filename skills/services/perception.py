@@ -459,14 +459,23 @@ class Perception:
         return model
 
     def debris(self, observation: Observation, table: TableEstimate,
-               objects: Sequence[SceneObject]) -> list[DebrisRegion]:
-        """Patches of debris on the table, outside the objects, most unlike the table first."""
+               objects: Sequence[SceneObject], near_part: float = 1.0) -> list[DebrisRegion]:
+        """Patches of debris on the table, outside the objects, most unlike the table first.
+
+        ``near_part`` < 1 searches only that share of the top's depth from the
+        edge nearest the camera, on the top this view sees (the memorised
+        extent is for far tops the TOF camera misses).
+        """
+        if not 0.0 < near_part <= 1.0:
+            raise PerceptionError(f"near_part must be in (0, 1] (a share of the table's depth), got {near_part}")
         with self._lock:
             model = self.table_model(table.name)
             frame = self.frame(observation)
             details = [_detail(o, observation) for o in objects]
             top = _table(table)
-            if self.settings.debris_extent_margin is not None:
+            if near_part < 1.0:
+                top = top.near_part(frame.color_pose[:3, 3], near_part)
+            elif self.settings.debris_extent_margin is not None:
                 top = top.extended(table.size, self.settings.debris_extent_margin)
             regions = model.detect(frame.cloud, top, frame.registration, frame.color, frame.nir,
                                    frame.integration_time, details)

@@ -184,3 +184,34 @@ def test_a_spill_where_the_tof_sees_no_top_is_found_on_the_memorised_extent(mode
     top = detect_table(clean.cloud, reference=memorised).extended((1.2, 0.8), 0.03)
     assert model.detect(clean.cloud, top, clean.registration, clean.color, clean.nir, clean.integration_time,
                         extract_objects(clean.cloud, top, clean.registration)) == []
+
+
+def test_near_part_cuts_the_top_on_the_side_nearest_the_viewpoint():
+    frame = _scene(seed=7)
+    table = detect_table(frame.cloud)
+    lo, hi = table.polygon.min(axis=0), table.polygon.max(axis=0)
+    beside = table.to_world(np.array([0.0, lo[1] - 0.9, 0.6]))          # beyond the -y long side
+    part = table.near_part(beside, 0.5)
+    assert part.polygon[:, 1].min() == pytest.approx(lo[1])
+    assert part.polygon[:, 1].max() == pytest.approx((lo[1] + hi[1]) / 2)
+    assert part.polygon[:, 0].min() == pytest.approx(lo[0], abs=0.01)
+    assert part.polygon[:, 0].max() == pytest.approx(hi[0], abs=0.01)
+    end = table.to_world(np.array([hi[0] + 0.7, 0.1, 0.6]))            # beyond the +x end
+    assert table.near_part(end, 0.25).polygon[:, 0].min() == pytest.approx(hi[0] - 0.25 * (hi[0] - lo[0]))
+    assert table.near_part(end, 1.0) is table
+
+
+def test_a_look_trusted_for_its_near_part_reports_no_spill_beyond_it(model):
+    """A spill on the near half of the top is found and one on the far half is left to a view from there."""
+    near, far = (0.9, 0.1), (1.35, -0.1)
+    frame = _scene(_spot(near, (0.25, 0.18, 0.1), 0.25), _spot(far, (0.25, 0.18, 0.1), 0.25), seed=9)
+    table = detect_table(frame.cloud)
+    objects = extract_objects(frame.cloud, table, frame.registration)
+
+    def found(top):
+        regions = model.detect(frame.cloud, top, frame.registration, frame.color, frame.nir,
+                               frame.integration_time, objects)
+        return sorted(tuple(np.round(table.to_world(np.array([*r.centre, 0.0]))[:2], 2)) for r in regions)
+
+    assert found(table) == [near, far]                                   # both are in view
+    assert found(table.near_part(frame.color_pose[:3, 3], 0.5)) == [near]

@@ -14,13 +14,14 @@ from pathlib import Path
 from py_trees.common import Status
 
 from executive.registry import SkillRegistry
+from executive.testing import glob
 from executive.skill import Skill
 from skills.types import DebrisRegion
 from tree_mocks import (DETECT_DEBRIS, DETECT_OBJECTS, DISCARD, DOCKED, LOCALISE, LOOK_CLOSER_DRIVE,
                         RECOGNIZE_MATERIAL, RECOGNIZE_OBJECTS, RELOCALISE, RELOCALISED, RESTORE, RESTORE_AGAIN,
                         SEARCH_WIDER, SIDE,
-                        SIDE_DRIVE, SIDE_STOW, TABLE, VACUUM, VERIFY, VIEWPOINT, Scene, computed, detected, known,
-                        load, rubbish, unsure)
+                        SIDE_DRIVE, SIDE_STOW, SWEEP_DEBRIS, SWEEP_DRIVE, SWEEP_VACUUM, TABLE, VACUUM, VERIFY,
+                        VIEWPOINT, Scene, computed, detected, known, load, rubbish, unsure)
 
 CLEAN_TABLE = Path(__file__).resolve().parents[2] / "trees" / "clean_table.yaml"
 HEADS = [[0.0, 0.4], [0.35, 0.5], [-0.35, 0.5]]
@@ -62,6 +63,12 @@ def clean(run_tree, scene: Scene, mocks=None, skills=None, **params):
 def ids(run, pattern: str) -> list[str]:
     """The id of the object the mocked node got at each start."""
     return [inputs["object"].id for inputs in run.mock(pattern).inputs]
+
+
+def first(run, pattern: str) -> int:
+    """Where in the run's record the mocked node matching ``pattern`` first reported a status."""
+    (path,) = [p for p in run.mocks if glob(pattern).match(p)]
+    return next(k for k, e in enumerate(run.entries) if e["kind"] == "status" and e["node"] == path)
 
 
 def logs(run, level: str) -> list[str]:
@@ -147,6 +154,33 @@ def test_no_debris_no_vacuuming(run_tree):
     assert run.status is Status.SUCCESS
     assert run.mock(DETECT_DEBRIS).starts == 1
     assert run.mock(VACUUM).starts == 0
+
+
+def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the_verdict(run_tree):
+    """After the views' tidying (the known objects back), the robot looks from both long sides, each
+    look searching the near part of the top only, and vacuums what a side shows, then verifies."""
+    behind = DebrisRegion("debris9", (0.1, 0.25, 0.16, 0.31), 0.003)   # behind the cup, from the views
+    scene = Scene([[cup()]], HEADS[:1], hidden={"+y": [behind]})
+    run = clean(run_tree, scene)
+    assert run.status is Status.SUCCESS and run.mock(VERIFY).starts == 1
+    looks = [run.mock(SWEEP_DEBRIS[side]) for side in ("+y", "-y")]
+    assert [look.starts for look in looks] == [3, 3]                     # three head poses from each side
+    assert all(params["near_part"] == "${near_part}" for look in looks for params in look.params)
+    (swept,) = run.mock(SWEEP_VACUUM["+y"]).inputs
+    assert swept["debris"] == [behind] and swept["table"] is TABLE
+    assert run.mock(SWEEP_VACUUM["-y"]).starts == 0
+    assert first(run, RESTORE) < first(run, SWEEP_VACUUM["+y"]) < first(run, VERIFY)
+
+
+def test_a_side_the_robot_cannot_reach_leaves_the_sweep_to_the_other_side(run_tree):
+    """No way to the +y side (a wall): the -y side's looks still run and their debris is vacuumed."""
+    spill = DebrisRegion("debris9", (0.1, -0.3, 0.16, -0.25), 0.003)
+    run = clean(run_tree, Scene([[]], HEADS[:1], hidden={"-y": [spill]}), mocks={SWEEP_DRIVE["+y"]: "failure"})
+    assert run.status is Status.SUCCESS
+    assert run.mock(SWEEP_DRIVE["+y"]).starts == 3 and run.mock(SWEEP_DEBRIS["+y"]).starts == 0
+    assert run.mock(SWEEP_DEBRIS["-y"]).starts == 3
+    (swept,) = run.mock(SWEEP_VACUUM["-y"]).inputs
+    assert swept["debris"] == [spill]
 
 
 def test_an_unsure_recognition_looks_again_from_closer_before_deciding(run_tree):

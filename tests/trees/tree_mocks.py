@@ -36,6 +36,7 @@ VIEWPOINT = Pose2D(0.3, 0.0, 0.0)       # where go_to_viewpoint stops
 DOCKED = Pose2D(0.55, 0.0, 0.0)         # at the table's edge (recognise's closer look)
 SIDE = Pose2D(1.1, 0.62, -1.57)         # the table side nearest an object (discard_rubbish's last look)
 RELOCALISED = Pose2D(0.33, 0.07, 0.04)  # find_table's re-localisation
+BESIDE = {"+y": Pose2D(1.0, 0.9, -1.57), "-y": Pose2D(1.0, -0.9, 1.57)}   # sweep_debris's two sides
 TABLE = TableEstimate("table", np.eye(4), (1.2, 0.8), 0.72, offset=0.01)
 BURNABLE = {"wood", "fabric", "paper"}
 
@@ -44,6 +45,9 @@ LOCALISE = "clean_table/sequence/localise/localise"
 SEARCH_WIDER = "**/search_wider"
 RELOCALISE = "**/tidy_view/sequence/find_table/selector/relocalise/localise"   # the view's first look
 DEBRIS_RELOCALISE = "**/look_for_debris/find_table/selector/relocalise/localise"   # its look for debris
+SWEEP_RELOCALISE = "**/debris_from_side/**/relocalise/localise"                  # a look from a side
+SIDES = {"+y": "side_plus_y", "-y": "side_minus_y"}
+SWEEP_DRIVE = {side: f"**/{name}/**/look/navigate_to" for side, name in SIDES.items()}
 VIEWPOINT_DRIVE = "**/go_to_viewpoint/sequence/navigate_to"
 LOOK_CLOSER_DRIVE = "**/look_closer/navigate_to"
 SIDE_DRIVE = "**/from_nearest_side/navigate_to"
@@ -57,8 +61,10 @@ RECOGNIZE_MATERIAL = "**/recognize_material"
 DISCARD = "**/discard"
 RESTORE = "**/known_objects/**/restore_object"          # the known pass
 RESTORE_AGAIN = "**/known_objects_again/**/restore_object"   # its second try at what failed
-DETECT_DEBRIS = "**/detect_debris"
-VACUUM = "**/vacuum_regions"
+DETECT_DEBRIS = "**/look_for_debris/detect_debris"          # a view's look for debris
+VACUUM = "**/tidy_view/**/vacuum_regions"
+SWEEP_DEBRIS = {side: f"**/{name}/**/detect_debris" for side, name in SIDES.items()}   # looks from beside
+SWEEP_VACUUM = {side: f"**/{name}/**/vacuum_regions" for side, name in SIDES.items()}
 VERIFY = "**/verify_tidy"
 
 
@@ -109,8 +115,9 @@ def observers(nodes: dict[str, SkillNode]) -> dict[str, Mock]:
     def observer(heads: list[list[float]], append: bool) -> Mock:
         def observe(call: Call) -> tuple[str, dict[str, Any]]:
             bb = call.blackboard
+            here = heads or [bb["view"] if "view" in bb else bb["head"]]   # tidy_view's, debris_from_side's
             frames = [Observation(frame=None, base=bb["robot_pose"], head=tuple(head), stamp=call.time)
-                      for head in heads or [bb["view"]]]
+                      for head in here]
             before = list(call.inputs["observations"]) if append else []
             return "success", {"observation": frames[-1], "observations": before + frames}
         return computed(observe)
@@ -142,6 +149,7 @@ class Scene:
     heads: list[list[float]]                  # the views' (pan, tilt), clean_table's ``views``
     materials: dict[str, str] = dataclasses.field(default_factory=dict)   # rubbish id -> material
     debris: dict[int, list[DebrisRegion]] = dataclasses.field(default_factory=dict)  # by view
+    hidden: dict[str, list[DebrisRegion]] = dataclasses.field(default_factory=dict)  # only a side ("+y") sees
     unsure: Counter = dataclasses.field(default_factory=Counter)          # id -> unsure recognitions left
     unsure_material: Counter = dataclasses.field(default_factory=Counter)  # id -> unsure material looks left
     slips: Counter = dataclasses.field(default_factory=Counter)           # id -> slipping picks left
@@ -151,6 +159,10 @@ class Scene:
 
     def view_of(self, observation: Observation) -> int:
         return self.heads.index(list(observation.head))
+
+    @staticmethod
+    def side_of(observation: Observation) -> str:
+        return next(side for side, pose in BESIDE.items() if pose == observation.base)
 
     def find(self, id: str) -> tuple[list[SceneObject], int]:
         """The view's list holding object ``id``, and its index there."""
@@ -197,10 +209,14 @@ class Scene:
     def detect_debris(self, call: Call) -> tuple[str, dict[str, Any]]:
         return "success", {"debris": list(self.debris.get(self.view_of(call.inputs["observation"]), []))}
 
+    def detect_debris_beside(self, call: Call) -> tuple[str, dict[str, Any]]:
+        return "success", {"debris": list(self.hidden.get(self.side_of(call.inputs["observation"]), []))}
+
     def verify_tidy(self, call: Call) -> tuple[str, dict[str, Any]]:
         objects = [o for view in self.views for o in view]
+        regions = [r for found in (*self.debris.values(), *self.hidden.values()) for r in found]
         tidy = (all(o.in_place for o in objects if o.label is not None) and all(o.label is not None for o in objects)
-                and sum(r.area for regions in self.debris.values() for r in regions) < 5e-4)
+                and sum(r.area for r in regions) < 5e-4)
         return ("success", {"verdict": TidyVerdict(tidy=True, score=0.97)}) if tidy else ("failure", {})
 
     # -- manipulation ---------------------------------------------------------------------------
@@ -236,8 +252,9 @@ class Scene:
 
     def vacuum_regions(self, call: Call) -> str:
         swept = {r.id for r in call.inputs["debris"]}
-        for view, regions in self.debris.items():
-            self.debris[view] = [r for r in regions if r.id not in swept]
+        for found in (self.debris, self.hidden):
+            for where, regions in found.items():
+                found[where] = [r for r in regions if r.id not in swept]
         return "success"
 
     def mocks(self, nodes: dict[str, SkillNode]) -> dict[str, Any]:
@@ -247,6 +264,8 @@ class Scene:
             SEARCH_WIDER: Mock(writes={"robot_pose": START}),
             RELOCALISE: Mock(writes={"robot_pose": RELOCALISED}),
             DEBRIS_RELOCALISE: Mock(writes={"robot_pose": RELOCALISED}),
+            SWEEP_RELOCALISE: Mock(writes={"robot_pose": RELOCALISED}),
+            **{drive: Mock(writes={"robot_pose": BESIDE[side]}) for side, drive in SWEEP_DRIVE.items()},
             VIEWPOINT_DRIVE: Mock(writes={"robot_pose": VIEWPOINT}),
             LOOK_CLOSER_DRIVE: Mock(writes={"robot_pose": DOCKED}),
             SIDE_DRIVE: Mock(writes={"robot_pose": SIDE}),
@@ -262,6 +281,8 @@ class Scene:
             RESTORE_AGAIN: self.restore_object,
             DETECT_DEBRIS: computed(self.detect_debris),
             VACUUM: self.vacuum_regions,
+            **{looks: computed(self.detect_debris_beside) for looks in SWEEP_DEBRIS.values()},
+            **{vacuum: self.vacuum_regions for vacuum in SWEEP_VACUUM.values()},
             VERIFY: computed(self.verify_tidy),
             **observers(nodes),
         }

@@ -1,0 +1,64 @@
+# yaml-language-server: $schema=tree.schema.json
+name: debris_from_side
+doc: >
+  Look for debris from one long side of the table and vacuum it: drive to
+  the side facing `toward`, and from there look along the table's near
+  part with each head pose in turn. A look trusts only the nearer
+  `near_part` of the top's depth (the far part lies at a grazing angle,
+  where its rim is taken for dirt); the other side's looks cover the rest.
+  A vacuum pass moves the base, so each look starts from the side again.
+
+params:
+  table: {type: str, default: table}
+  toward: {type: "list[float]", doc: "a table-frame point (m) beyond the side to look from"}
+  heads:
+    type: "list[list[float]]"
+    default: [[0.42, 0.5], [0.0, 0.53], [-0.42, 0.5]]
+    doc: "head poses (pan, tilt; rad) that together see the near half of the top from the side"
+  near_part: {type: float, default: 0.55, doc: "share of the top's depth, from the near edge, that a look searches"}
+  standoff: {type: float, default: 0.25, doc: "metres from the base's front to the table edge"}
+  max_table_offset: {type: float, default: 0.05}
+
+blackboard:
+  robot_pose: Pose2D
+  heads: {type: "list[list[float]]", default: [], doc: "the head poses still to look with"}
+  head: {type: "list[float]", doc: "the head pose (pan, tilt) of this look"}
+  pan: float
+  tilt: float
+  observation: Observation
+  observations: {type: "list[Observation]", default: []}
+  table_seen: TableEstimate
+  present: {type: "list[SceneObject]", doc: "the objects this look sees (detected, not recognised)"}
+  debris: "list[DebrisRegion]"
+
+root:
+  sequence:
+    - set: {key: heads, value: "${heads}"}
+    - for_each:
+        name: each_look
+        items: heads
+        item: head
+        on_failure: continue         # a look that fails (the table not found) leaves its part to the others
+        child:
+          sequence:
+            name: look
+            children:
+              - plan_and_move: {pose: stow, name: stow_arm}
+              - navigate_to: {goal: table, table: "${table}", toward: "${toward}", standoff: "${standoff}"}
+              - set: {key: pan, expr: "head[0]"}
+              - set: {key: tilt, expr: "head[1]"}
+              - look_at: {pan: $pan, tilt: $tilt}
+              - observe
+              - subtree:
+                  tree: find_table
+                  params: {table: "${table}", max_offset: "${max_table_offset}"}
+                  remap: {observation: $observation, table_seen: $table_seen, robot_pose: $robot_pose}
+              - detect_objects: {table: $table_seen, objects: $present}
+              - detect_debris: {table: $table_seen, objects: $present, near_part: "${near_part}"}
+              - selector:
+                  name: vacuum
+                  children:
+                    - check: {condition: "len(debris) == 0", name: no_debris}
+                    - retry:
+                        attempts: 2
+                        child: {vacuum_regions: {table: $table_seen, objects: $present}}
