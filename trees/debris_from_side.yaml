@@ -10,7 +10,7 @@ doc: >
 
 params:
   table: {type: str, default: table}
-  toward: {type: "list[float]", doc: "a table-frame point (m) beyond the side to look from"}
+  toward: {type: "list[float]", default: [0.0, 5.0], doc: "a table-frame point (m) beyond the side to look from (+y side by default)"}
   heads:
     type: "list[list[float]]"
     default: [[0.42, 0.5], [0.0, 0.53], [-0.42, 0.5]]

@@ -168,6 +168,12 @@ def test_shipped_trees_declare_and_satisfy_the_schema():
         assert errors == [], (name, errors)
 
 
+def test_shipped_trees_each_pass_validate_on_their_own(capsys):
+    """A subtree is checked with its parameters' defaults too, as a developer validates the file they edit."""
+    assert main(["validate", *(str(trees.path(name)) for name in trees.names())]) == 0
+    assert "invalid" not in capsys.readouterr().out
+
+
 def test_schema_rejects_what_the_loader_rejects_by_shape(registry):
     validator = jsonschema.Draft202012Validator(tree_schema(registry))
     good = {"root": {"sequence": ["succeed", {"wait": 1.5}, {"grab": {"force": "${f}", "target": "$cup"}}]}}
