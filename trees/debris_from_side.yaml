@@ -7,6 +7,10 @@ doc: >
   `near_part` of the top's depth (the far part lies at a grazing angle,
   where its rim is taken for dirt); the other side's looks cover the rest.
   A vacuum pass moves the base, so each look starts from the side again.
+  The known objects are back in their places by now: none is set aside to
+  reach a spill (a put-back is never exact; one benchmark run left a vase
+  16 cm off): such a spill is left to the next round's views, whose
+  vacuuming comes before the objects go back.
 
 params:
   table: {type: str, default: table}
@@ -61,4 +65,4 @@ root:
                     - check: {condition: "len(debris) == 0", name: no_debris}
                     - retry:
                         attempts: 2
-                        child: {vacuum_regions: {table: $table_seen, objects: $present}}
+                        child: {vacuum_regions: {table: $table_seen, objects: $present, move_aside: 0}}

@@ -168,6 +168,7 @@ def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the
     assert all(params["near_part"] == "${near_part}" for look in looks for params in look.params)
     (swept,) = run.mock(SWEEP_VACUUM["+y"]).inputs
     assert swept["debris"] == [behind] and swept["table"] is TABLE
+    assert run.mock(SWEEP_VACUUM["+y"]).params[0]["move_aside"] == 0   # the objects are back: none moves
     assert run.mock(SWEEP_VACUUM["-y"]).starts == 0
     assert first(run, RESTORE) < first(run, SWEEP_VACUUM["+y"]) < first(run, VERIFY)
 
