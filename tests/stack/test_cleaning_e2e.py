@@ -110,6 +110,25 @@ def test_rubbish_goes_into_the_bin_of_its_material_and_the_known_objects_stay(lo
 
 
 
+def test_the_sweep_from_the_long_sides_vacuums_a_spill_behind_an_object_and_moves_nothing(lockstep_robot, tmp_path):
+    """Coffee grains spilt 15 cm beyond the tall red cup, as seen from the end of the table the views
+    look from: sweep_debris, looking from beside the table, finds and takes them up, and every object
+    stays where it stood (it sets none aside)."""
+    robot = lockstep_robot
+    learned, failures = run(robot, "learn_table", tmp_path / "learn")
+    assert learned.result == "success", failures
+    scene = current_scene(robot.sim.holder.world)
+    cup = next(o for o in scene.objects if o.item == "red_cup_tall")
+    scene.spill("coffee_grains", (cup.pose[0] + 0.15, cup.pose[1] - 0.03), radius=0.03, seed=3, on=cup.table)
+    before = robot.sim.load(scene)
+    swept, failures = run(robot, "sweep_debris", tmp_path / "sweep")
+    assert swept.result == "success", failures
+    now = robot.sim.truth()
+    assert now["debris_remaining"] < 0.05, now["debris"]
+    where = {o["name"]: o["position"] for o in before["objects"]}
+    assert all(math.dist(o["position"], where[o["name"]]) < 0.002 for o in now["objects"])
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(reason="known gaps (issue 7 notes): long boxes are missed by the grasp, a spill on a "
                           "light table top goes unseen", strict=False)
