@@ -701,12 +701,10 @@ def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tu
 
 
 def _bare(observation: Observation, table_pose: np.ndarray, masks: Sequence[np.ndarray], xy: tuple[float, float],
-          margin: int = 8, flat: float = 0.01) -> bool:
+          margin: int = 8) -> bool:
     """Does the observation show the table-frame point ``xy`` bare: inside the TOF image (objects are
-    found in its cloud; the colour camera sees wider), clear of its border, the TOF point there on
-    the top (within ``flat`` of the table frame's plane: a far corner that returns no TOF light
-    shows nothing), and under none of the view's object ``masks`` (none of them stands there, or
-    hides it)?"""
+    found in its cloud; the colour camera sees wider), clear of its border, and under none of the
+    view's object ``masks`` (none of them stands there, or hides it)?"""
     frame = observation.detail
     local = np.linalg.inv(frame.tof_pose) @ (table_pose @ np.array([xy[0], xy[1], 0.0, 1.0]))
     if local[2] <= 0:
@@ -715,35 +713,20 @@ def _bare(observation: Observation, table_pose: np.ndarray, masks: Sequence[np.n
     u, v = int(k.fx * local[0] / local[2] + k.cx), int(k.fy * local[1] / local[2] + k.cy)
     if not (margin <= u < k.width - margin and margin <= v < k.height - margin):
         return False
-    cloud = frame.cloud
-    if not cloud.valid[v, u]:
-        return False
-    height = (np.linalg.inv(table_pose) @ np.append(cloud.world[v, u].astype(np.float64), 1.0))[2]
-    if abs(height) > flat:
-        return False
     return not any(m[v, u] for m in masks)
 
 
 def _phantom(cluster: _Cluster, tables: Sequence[tuple[Observation, Table, list[TableObject]]],
-             bare_views: int = 2, nearer: float = 0.05) -> bool:
-    """Seen in one observation only, while at least ``bare_views`` others, from no farther away
-    (``nearer`` m of slack), show its place bare: a fragment or noise (a long box's far end split
-    off in one view, a speck), not an object. Learned, it would never be seen again, and every
-    later check of the table would find it missing. An object the others do not show because a
-    nearer one hides it is kept, and so is one that only a closer view finds: seed 1's can at the
-    far corner of a 1.4 m table, a few TOF pixels from where learning starts, was found from the
-    closer place alone and dropped, and clean_table threw it away."""
+             bare_views: int = 2) -> bool:
+    """Seen in one observation only, while at least ``bare_views`` others show its place bare: a
+    fragment or noise (a long box's far end split off in one view, a speck), not an object. Learned,
+    it would never be seen again, and every later check of the table would find it missing. An
+    object the others do not show because a nearer one hides it is kept."""
     seen_in = {k for k, _ in cluster.members}
     if len(seen_in) > 1:
         return False
-    (seen,) = seen_in
-    def distance(k: int) -> float:
-        obs, t, _ = tables[k]
-        place = t.pose @ np.array([cluster.position[0], cluster.position[1], 0.0, 1.0])
-        return float(np.linalg.norm(obs.detail.tof_pose[:3, 3] - place[:3]))
-    reach = distance(seen) + nearer
     bare = sum(_bare(obs, t.pose, [o.tof_mask for o in found], cluster.position)
-               for k, (obs, t, found) in enumerate(tables) if k != seen and distance(k) <= reach)
+               for k, (obs, t, found) in enumerate(tables) if k not in seen_in)
     return bare >= bare_views
 
 

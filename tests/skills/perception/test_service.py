@@ -199,20 +199,15 @@ def test_an_object_a_recent_view_surely_knew_keeps_its_name_when_seen_badly():
     assert p._recall([_seen("a", (0.1, 0.2))], 10.0 + p.settings.recall_window + 1.0, "t")[0].label is None
 
 
-def _looking_down(stamp: float, height: float = 1.0, unseen=None):
-    """An observation whose TOF camera looks straight down at the table frame's origin from ``height``
-    (1 m: table point (x, y) is at TOF pixel (88 + 100 x, 72 - 100 y); table frame = map frame), its
-    cloud the bare top, with no return where the ``unseen`` (h, w) mask is set."""
+def _looking_down(stamp: float):
+    """An observation whose TOF camera looks straight down at the table frame's origin from 1 m (table
+    frame = map frame): table point (x, y) is at TOF pixel (88 + 100 x, 72 - 100 y)."""
     from types import SimpleNamespace
     pose = np.eye(4)
     pose[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]
-    pose[2, 3] = height
-    k = SimpleNamespace(fx=100.0 / height, fy=100.0 / height, cx=88.0, cy=72.0, width=176, height=144)
-    v, u = np.mgrid[:144, :176]
-    world = np.stack([(u - 88.0) / 100, (72.0 - v) / 100, np.zeros(u.shape)], axis=-1).astype(np.float32)
-    valid = np.ones(u.shape, bool) if unseen is None else ~unseen
-    cloud = SimpleNamespace(world=world, valid=valid)
-    return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(tof_pose=pose, tof_intrinsics=k, cloud=cloud))
+    pose[2, 3] = 1.0
+    k = SimpleNamespace(fx=100.0, fy=100.0, cx=88.0, cy=72.0, width=176, height=144)
+    return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(tof_pose=pose, tof_intrinsics=k))
 
 
 def _in_view(id_, xy, label=None, confidence=0.0):
@@ -282,20 +277,13 @@ def test_an_object_seen_in_one_view_whose_place_others_show_bare_is_not_learned(
 
     from skills.services.perception import _Cluster, _phantom
 
-    def view(*masked_at, height=1.0, unseen=None):
-        """A looking-down view from ``height`` whose objects cover the given table points."""
+    def view(*masked_at):
+        """A looking-down view whose objects cover the given table points."""
         found = [_in_view(f"o{k}", xy).detail for k, xy in enumerate(masked_at)]
-        return _looking_down(0.0, height, unseen), SimpleNamespace(pose=np.eye(4)), found
+        return _looking_down(0.0), SimpleNamespace(pose=np.eye(4)), found
 
     speck = SimpleNamespace(position=np.array([0.1, 0.2]), size=(0.02, 0.02, 0.01))
     once = _Cluster([(0, speck)])
     assert _phantom(once, [view((0.1, 0.2)), view(), view()])           # two views show its place bare
     assert not _phantom(once, [view((0.1, 0.2)), view(), view((0.1, 0.2))])   # one, the other hides it
     assert not _phantom(_Cluster([(0, speck), (1, speck)]), [view((0.1, 0.2)), view((0.1, 0.2)), view()])
-    # views from twice as far do not outvote the one close view that found it (a far can is a few pixels)
-    assert not _phantom(once, [view((0.1, 0.2)), view(height=2.0), view(height=2.0)])
-    assert _phantom(once, [view((0.1, 0.2), height=2.0), view(), view()])    # but closer ones do
-    # nor do views whose TOF camera got no light back from its place
-    dark = np.zeros((144, 176), bool)
-    dark[40:60, 90:120] = True                                          # around pixel (98, 52): (0.1, 0.2)
-    assert not _phantom(once, [view((0.1, 0.2)), view(unseen=dark), view()])
