@@ -167,11 +167,11 @@ def extract_objects(cloud: Cloud, table: Table, registration: Registration | Non
     else:
         raise ValueError(f"clustering must be 'footprint' or 'image', not {p.clustering!r}")
     objects = []
+    sizes = np.bincount(labels.ravel())
     for lab in np.unique(labels[labels > 0]):
-        mask = labels == lab
-        n = int(mask.sum())
-        if n < p.min_points:
+        if sizes[lab] < p.min_points:
             continue
+        mask = labels == lab
         if p.fill_holes:
             mask = _holes_filled(mask, cloud, p.cluster_distance)
         objects.append(_describe(cloud, table, mask, height, registration, p))
@@ -210,7 +210,7 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
     ids = [int(i) for i in np.unique(parts[parts > 0])]
     if len(ids) <= 1:
         return parts.copy()
-    pts = {i: local[parts == i] for i in ids}
+    pts = _part_points(local, parts, ids)
     cam = np.asarray(camera, dtype=np.float64)
     shade = {}
     for i in ids:
@@ -219,25 +219,23 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
         scale = cam[2] / np.maximum(cam[2] - p[:, 2], 1e-6)
         hits = cam[:2] + (p[:, :2] - cam[:2]) * scale[:, None]
         shade[i] = np.vstack([p[:, :2], hits])
-    allxy = np.vstack([shade[i] for i in ids])
-    origin = allxy.min(axis=0) - (link + 1) * cell
-    size = np.ceil((allxy.max(axis=0) - origin) / cell).astype(int) + link + 2
+    lo, hi = _extent(shade.values())
+    origin = lo - (link + 1) * cell
+    size = np.ceil((hi - origin) / cell).astype(int) + link + 2
     if size[0] * size[1] > 4_000_000:      # a shadow reaching the horizon: ignore shadows
         shade = {i: pts[i][:, :2] for i in ids}
-        allxy = np.vstack([shade[i] for i in ids])
-        origin = allxy.min(axis=0) - (link + 1) * cell
-        size = np.ceil((allxy.max(axis=0) - origin) / cell).astype(int) + link + 2
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * link + 1, 2 * link + 1))
+        lo, hi = _extent(shade.values())
+        origin = lo - (link + 1) * cell
+        size = np.ceil((hi - origin) / cell).astype(int) + link + 2
+    hull = {i: _Cells.of_hull(np.floor((pts[i][:, :2] - origin) / cell).astype(np.int32), link) for i in ids}
+    shadow = {i: _Cells.of_hull(np.floor((shade[i] - origin) / cell).astype(np.int32)) for i in ids}
+    tops: dict[int, float] = {}
 
-    def raster(xy):
-        r = np.zeros((size[1], size[0]), np.uint8)
-        cv2.fillConvexPoly(r, cv2.convexHull(np.floor((xy - origin) / cell).astype(np.int32)), 1)
-        return r
+    def top(i):                 # a percentile is dear, and pairs far apart never ask
+        if i not in tops:
+            tops[i] = float(np.percentile(pts[i][:, 2], top_percentile))
+        return tops[i]
 
-    hull = {i: cv2.dilate(raster(pts[i][:, :2]), kernel) if link > 0 else raster(pts[i][:, :2]) for i in ids}
-    shadow = {i: raster(shade[i]) for i in ids}
-    hull_box, shadow_box = ({i: bounding_box(r[i]) for i in ids} for r in (hull, shadow))
-    top = {i: float(np.percentile(pts[i][:, 2], top_percentile)) for i in ids}
     parent = {i: i for i in ids}
 
     def find(i):
@@ -250,14 +248,13 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
         for b in ids:
             if a >= b:
                 continue
-            joined = _overlap(hull, hull_box, a, b)
+            joined = hull[a].overlaps(hull[b])
             small, large = sorted((len(pts[a]), len(pts[b])))
-            if (not joined and use_shadows and abs(top[b] - top[a]) <= height_tolerance
-                    and small <= shadow_share * large):
-                reach = shadow_reach * max(_width(pts[a], cam), _width(pts[b], cam)) / cell
-                joined = ((_overlap(hull, hull_box, b, a, shadow, shadow_box)
-                           or _overlap(hull, hull_box, a, b, shadow, shadow_box))
-                          and _gap(hull[a], hull[b]) <= reach)
+            if not joined and use_shadows and small <= shadow_share * large:
+                joined = ((hull[b].overlaps(shadow[a]) or hull[a].overlaps(shadow[b]))
+                          and abs(top(b) - top(a)) <= height_tolerance
+                          and hull[a].gap(hull[b], size) <= shadow_reach * max(
+                              _width(pts[a], cam), _width(pts[b], cam)) / cell)
             if joined:
                 parent[find(b)] = find(a)
     lut = np.zeros(max(ids) + 1, np.int32)
@@ -266,21 +263,82 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
     return lut[parts]
 
 
-def _overlap(first, first_box, a, b, second=None, second_box=None) -> bool:
-    """Do rasters ``first[a]`` and ``second[b]`` (``first[b]`` by default) share a cell? Compared
-    only where their bounding boxes meet: most pairs of a frame's parts lie apart."""
-    second, second_box = (first, first_box) if second is None else (second, second_box)
-    p, q = first_box[a], second_box[b]
-    if p is None or q is None:
-        return False
-    x0, y0, x1, y1 = max(p[0], q[0]), max(p[1], q[1]), min(p[2], q[2]), min(p[3], q[3])
-    return x0 < x1 and y0 < y1 and bool(np.any(first[a][y0:y1, x0:x1] & second[b][y0:y1, x0:x1]))
+def _extent(xy) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest and highest x and y over arrays of points (n, 2), a column at a time: NumPy reduces
+    rows of two slowly."""
+    cols = [(c[:, 0], c[:, 1]) for c in xy]
+    lo = np.array([min(float(c[j].min()) for c in cols) for j in (0, 1)])
+    hi = np.array([max(float(c[j].max()) for c in cols) for j in (0, 1)])
+    return lo, hi
 
 
-def _gap(a: np.ndarray, b: np.ndarray) -> float:
-    """Cells between rasters ``a`` and ``b`` (0 where they touch)."""
-    outside = cv2.distanceTransform((a == 0).astype(np.uint8), cv2.DIST_L2, 3)
-    return float(outside[b > 0].min())
+def _part_points(local: np.ndarray, parts: np.ndarray, ids: list[int]) -> dict[int, np.ndarray]:
+    """``{i: local[parts == i]}``, from one stable sort of the labelled pixels instead of a pass of
+    the whole grid per part: each part's points in the same (row-major) order."""
+    flat = np.flatnonzero(parts)
+    order = flat[np.argsort(parts.ravel()[flat], kind="stable")]
+    counts = np.bincount(parts.ravel()[flat])[ids]
+    return dict(zip(ids, np.split(local.reshape(-1, 3)[order], np.cumsum(counts)[:-1])))
+
+
+@dataclass
+class _Cells:
+    """A plan-view raster of one part (a filled convex hull), stored within its own box.
+
+    The rasters share one grid (integer cell coordinates); each keeps only
+    the cells around its hull, ``x0, y0`` being where they start: a frame's
+    thirty-odd parts each over the whole table's grid cost more to fill,
+    grow and compare than all the tests on them.
+    """
+
+    cells: np.ndarray       # uint8
+    x0: int
+    y0: int
+
+    @classmethod
+    def of_hull(cls, ij: np.ndarray, grow: int = 0) -> "_Cells":
+        """The convex hull of integer cells ``ij`` (n, 2: x, y), dilated by a disc of radius ``grow``."""
+        hull = cv2.convexHull(ij)[:, 0]          # its corners hold the extremes: a shorter scan
+        lo = hull.min(axis=0) - grow
+        hi = hull.max(axis=0) + grow + 1
+        cells = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+        cv2.fillConvexPoly(cells, hull - lo, 1)
+        if grow > 0:
+            cells = cv2.dilate(cells, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1)))
+        return cls(cells, int(lo[0]), int(lo[1]))
+
+    @property
+    def x1(self) -> int:
+        return self.x0 + self.cells.shape[1]
+
+    @property
+    def y1(self) -> int:
+        return self.y0 + self.cells.shape[0]
+
+    def window(self, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
+        """The cells of the grid's window [x0, x1) x [y0, y1) (zeros outside this raster)."""
+        out = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        ax0, ay0, ax1, ay1 = max(x0, self.x0), max(y0, self.y0), min(x1, self.x1), min(y1, self.y1)
+        if ax0 < ax1 and ay0 < ay1:
+            out[ay0 - y0:ay1 - y0, ax0 - x0:ax1 - x0] = \
+                self.cells[ay0 - self.y0:ay1 - self.y0, ax0 - self.x0:ax1 - self.x0]
+        return out
+
+    def overlaps(self, other: "_Cells") -> bool:
+        """Do the two share a cell? Compared only where their boxes meet."""
+        x0, y0 = max(self.x0, other.x0), max(self.y0, other.y0)
+        x1, y1 = min(self.x1, other.x1), min(self.y1, other.y1)
+        return x0 < x1 and y0 < y1 and bool(np.any(
+            self.cells[y0 - self.y0:y1 - self.y0, x0 - self.x0:x1 - self.x0]
+            & other.cells[y0 - other.y0:y1 - other.y0, x0 - other.x0:x1 - other.x0]))
+
+    def gap(self, other: "_Cells", size: tuple[int, int]) -> float:
+        """Cells from ``other``'s nearest cell to this raster (0 where they touch), over the whole
+        grid of ``size`` (width, height): OpenCV's chamfer distances are sums of floats, and a smaller
+        window can sum a path in another order (7.64 became 7.6400003)."""
+        mine, theirs = self.window(0, 0, *size), other.window(0, 0, *size)
+        outside = cv2.distanceTransform((mine == 0).astype(np.uint8), cv2.DIST_L2, 3)
+        return float(outside[theirs > 0].min())
 
 
 def _width(points: np.ndarray, camera: np.ndarray) -> float:
@@ -315,9 +373,8 @@ def _components(world: np.ndarray, mask: np.ndarray, max_distance: float) -> np.
     for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1), (0, 2), (2, 0), (2, 2), (2, -2)):
         a = (slice(0, hh - dy), slice(max(0, -dx), ww - max(0, dx)))
         b = (slice(dy, hh), slice(max(0, dx), ww - max(0, -dx)))
-        diff = p[a] - p[b]
         with np.errstate(invalid="ignore"):
-            close = m[a] & m[b] & ((diff * diff).sum(axis=-1) < limit)
+            close = m[a] & m[b] & (_squared_step(p[a], p[b]) < limit)
         rows.append(index[a][close])
         cols.append(index[b][close])
     r, c = np.concatenate(rows), np.concatenate(cols)
@@ -325,6 +382,17 @@ def _components(world: np.ndarray, mask: np.ndarray, max_distance: float) -> np.
     _, comp = connected_components(graph, directed=False)
     labels[y0:y1, x0:x1][m] = comp + 1
     return labels
+
+
+def _squared_step(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``((p - q) ** 2).sum(axis=-1)`` over (..., 3) grids, a coordinate at a time: the same squares
+    summed in the same order, but NumPy reduces rows of three values slowly."""
+    d = p[..., 0] - q[..., 0]
+    sq = d * d
+    for j in (1, 2):
+        d = p[..., j] - q[..., j]
+        sq = sq + d * d
+    return sq
 
 
 def _describe(cloud, table, mask, height, registration, p) -> TableObject:
@@ -344,8 +412,7 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
                      (max(w, h), min(w, h), roundness), p.handle)
     color_mask = color_box = None
     if registration is not None:
-        color_mask = registration.color_mask(mask, p.color_margin)
-        color_box = _box(color_mask)
+        color_mask, color_box = registration.color_region(mask, p.color_margin, tof_box)
     return TableObject(
         points=points, tof_mask=mask, tof_box=tof_box, color_mask=color_mask,
         color_box=color_box, position=np.array([cx, cy]), yaw=facing.yaw,
@@ -401,13 +468,19 @@ def _local_median(values: np.ndarray, valid: np.ndarray, size: int) -> np.ndarra
 def _holes_filled(mask: np.ndarray, cloud: Cloud, reach: float) -> np.ndarray:
     """``mask`` with the valid pixels it encloses that lie no farther from the camera than its own
     farthest (plus ``reach``): a plate's floor, not the table seen far behind through a mug's handle
-    (those pixels stretched a mug's footprint to 67 cm)."""
-    hole = _filled(mask) & ~mask & cloud.valid
+    (those pixels stretched a mug's footprint to 67 cm). Holes lie within the mask's box: only it is read."""
+    x0, y0, x1, y1 = bounding_box(mask)
+    crop = (slice(y0, y1), slice(x0, x1))
+    inside = mask[crop]
+    hole = _filled(inside) & ~inside & cloud.valid[crop]
     if not hole.any():
         return mask
+    ranges = cloud.ranges[crop]
     with np.errstate(invalid="ignore"):
-        hole &= cloud.ranges <= float(np.max(cloud.ranges[mask])) + reach
-    return mask | hole
+        hole &= ranges <= float(np.max(ranges[inside])) + reach
+    out = mask.copy()
+    out[crop] |= hole
+    return out
 
 
 def _filled(mask: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from perception.camera import Intrinsics, project, transform
+from perception.camera import Intrinsics, bounding_box, project, transform
 from perception.cloud import Cloud
 
 
@@ -51,10 +51,20 @@ class Registration:
         footprint = float(intr.fx / cloud.intrinsics.fx * z_ratio)
         return cls(intr, color_pose, uv, visible, footprint)
 
-    def pixels(self, mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Integer colour pixel (rows, cols) of the visible TOF pixels inside ``mask``."""
-        sel = self.visible if mask is None else (self.visible & mask)
-        uv = self.uv[sel]
+    def pixels(self, mask: np.ndarray | None = None,
+               box: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Integer colour pixel (rows, cols) of the visible TOF pixels inside ``mask``.
+
+        ``box`` (x0, y0, x1, y1), if given, holds all of ``mask``: only it is
+        read, which gives the same pixels in the same order as the whole image.
+        """
+        visible, uv = self.visible, self.uv
+        if box is not None:
+            x0, y0, x1, y1 = box
+            visible, uv = visible[y0:y1, x0:x1], uv[y0:y1, x0:x1]
+            mask = None if mask is None else mask[y0:y1, x0:x1]
+        sel = visible if mask is None else (visible & mask)
+        uv = uv[sel]
         cols = np.clip(np.rint(uv[:, 0]).astype(np.int32), 0, self.intrinsics.width - 1)
         rows = np.clip(np.rint(uv[:, 1]).astype(np.int32), 0, self.intrinsics.height - 1)
         return rows, cols
@@ -72,13 +82,22 @@ class Registration:
         out[self.visible] = src[rows, cols]
         return out
 
-    def color_mask(self, tof_mask: np.ndarray, margin: int = 1) -> np.ndarray:
-        """The colour-image mask (H, W bool) covered by the TOF pixels of ``tof_mask``."""
+    def color_mask(self, tof_mask: np.ndarray, margin: int = 1,
+                   box: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """The colour-image mask (H, W bool) covered by the TOF pixels of ``tof_mask``
+        (``box``: its bounding box, if known, as for :meth:`pixels`)."""
+        return self.color_region(tof_mask, margin, box)[0]
+
+    def color_region(self, tof_mask: np.ndarray, margin: int = 1,
+                     box: tuple[int, int, int, int] | None = None
+                     ) -> tuple[np.ndarray, tuple[int, int, int, int] | None]:
+        """:meth:`color_mask` and its bounding box (None if empty), the box found within the
+        window the mask was drawn in: a scan of the whole colour image costs as much as the mask."""
         h, w = self.intrinsics.height, self.intrinsics.width
         mask = np.zeros((h, w), bool)
-        rows, cols = self.pixels(tof_mask)
+        rows, cols = self.pixels(tof_mask, box)
         if rows.size == 0:
-            return mask
+            return mask, None
         r0, r1 = rows.min(), rows.max()
         c0, c1 = cols.min(), cols.max()
         k = max(3, 2 * int(np.ceil(self.footprint)) + 1)
@@ -93,4 +112,8 @@ class Registration:
             crop = cv2.erode(crop, cv2.getStructuringElement(
                 cv2.MORPH_ELLIPSE, (2 * margin + 1, 2 * margin + 1)))
         mask[y0:y1, x0:x1] = crop.view(bool)
-        return mask
+        inner = bounding_box(crop)
+        if inner is None:
+            return mask, None
+        x0, y0 = int(x0), int(y0)
+        return mask, (x0 + inner[0], y0 + inner[1], x0 + inner[2], y0 + inner[3])

@@ -14,6 +14,8 @@ from types import SimpleNamespace
 import cv2
 import numpy as np
 import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from sklearn.mixture import GaussianMixture
 
 from hardware.sim import generate
@@ -26,7 +28,8 @@ from perception.features import (FeatureConfig, FeatureExtractor, _distances, ba
                                  grey_world, shape_distribution)
 from perception.frame import Frame
 from perception.material import MaterialFeatures, PixelSamples, _local_spread, pixel_features
-from perception.objects import Extraction, _overlap, extract_objects
+from perception import objects
+from perception.objects import Extraction, TableObject, extract_objects
 from perception.radiance import plane_incidence, reflectance
 from perception.table import detect_table
 from perception.texture import DenseSIFT, _first
@@ -109,19 +112,189 @@ def test_objects_are_described_from_their_whole_frame_masks(messy):
         taken |= own
 
 
-def test_footprint_overlap_is_any_common_cell():
+def test_footprint_cells_are_the_whole_grids_rasters():
+    # each part's hull raster is kept within its own box; overlaps and gaps are those of whole grids
     rng = np.random.default_rng(3)
-    rasters = [np.zeros((40, 50), np.uint8) for _ in range(12)]
-    for r in rasters:
-        x, y = rng.integers(0, 45), rng.integers(0, 35)
-        r[y:y + rng.integers(1, 12), x:x + rng.integers(1, 14)] = 1
-    rasters.append(np.zeros((40, 50), np.uint8))                # an empty one
-    boxes = [bounding_box(r) for r in rasters]
-    for a in range(len(rasters)):
-        for b in range(len(rasters)):
-            assert _overlap(rasters, boxes, a, b) == bool(np.any(rasters[a] & rasters[b]))
-            assert _overlap(rasters, boxes, a, b, rasters[::-1], boxes[::-1]) == \
-                bool(np.any(rasters[a] & rasters[::-1][b]))
+    shape, kernel = (60, 70), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+    hulls = []
+    for _ in range(40):
+        centre = rng.integers(8, 55, size=2)
+        ij = (centre + rng.normal(size=(int(rng.integers(1, 30)), 2)) * rng.uniform(0.3, 6)).astype(np.int32)
+        hulls.append(np.clip(ij, 2, (shape[1] - 3, shape[0] - 3)).astype(np.int32))
+    grow = [0, 1] * 20
+    cells = [objects._Cells.of_hull(ij, g) for ij, g in zip(hulls, grow)]
+    whole = []
+    for ij, g in zip(hulls, grow):
+        r = np.zeros(shape, np.uint8)
+        cv2.fillConvexPoly(r, cv2.convexHull(ij), 1)
+        whole.append(cv2.dilate(r, kernel) if g else r)
+    for c, w in zip(cells, whole):
+        assert np.array_equal(c.window(0, 0, shape[1], shape[0]), w)
+    for a in range(len(cells)):
+        for b in range(len(cells)):
+            assert cells[a].overlaps(cells[b]) == bool(np.any(whole[a] & whole[b]))
+            outside = cv2.distanceTransform((whole[a] == 0).astype(np.uint8), cv2.DIST_L2, 3)
+            assert cells[a].gap(cells[b], shape[::-1]) == float(outside[whole[b] > 0].min())
+
+
+def _reference_footprints(local, parts, camera, cell, link, height_tolerance, use_shadows,
+                          shadow_share, shadow_reach, top_percentile=100.0):
+    """``objects._footprints`` as of c565bed: every part's rasters over the whole grid."""
+    ids = [int(i) for i in np.unique(parts[parts > 0])]
+    if len(ids) <= 1:
+        return parts.copy()
+    pts = {i: local[parts == i] for i in ids}
+    cam = np.asarray(camera, dtype=np.float64)
+    shade = {}
+    for i in ids:
+        p = pts[i]
+        scale = cam[2] / np.maximum(cam[2] - p[:, 2], 1e-6)
+        shade[i] = np.vstack([p[:, :2], cam[:2] + (p[:, :2] - cam[:2]) * scale[:, None]])
+    allxy = np.vstack([shade[i] for i in ids])
+    origin = allxy.min(axis=0) - (link + 1) * cell
+    size = np.ceil((allxy.max(axis=0) - origin) / cell).astype(int) + link + 2
+    if size[0] * size[1] > 4_000_000:
+        shade = {i: pts[i][:, :2] for i in ids}
+        allxy = np.vstack([shade[i] for i in ids])
+        origin = allxy.min(axis=0) - (link + 1) * cell
+        size = np.ceil((allxy.max(axis=0) - origin) / cell).astype(int) + link + 2
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * link + 1, 2 * link + 1))
+
+    def raster(xy):
+        r = np.zeros((size[1], size[0]), np.uint8)
+        cv2.fillConvexPoly(r, cv2.convexHull(np.floor((xy - origin) / cell).astype(np.int32)), 1)
+        return r
+
+    hull = {i: cv2.dilate(raster(pts[i][:, :2]), kernel) if link > 0 else raster(pts[i][:, :2]) for i in ids}
+    shadow = {i: raster(shade[i]) for i in ids}
+    top = {i: float(np.percentile(pts[i][:, 2], top_percentile)) for i in ids}
+    parent = {i: i for i in ids}
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    def gap(a, b):
+        outside = cv2.distanceTransform((a == 0).astype(np.uint8), cv2.DIST_L2, 3)
+        return float(outside[b > 0].min())
+
+    for a in ids:
+        for b in ids:
+            if a >= b:
+                continue
+            joined = bool(np.any(hull[a] & hull[b]))
+            small, large = sorted((len(pts[a]), len(pts[b])))
+            if (not joined and use_shadows and abs(top[b] - top[a]) <= height_tolerance
+                    and small <= shadow_share * large):
+                reach = shadow_reach * max(objects._width(pts[a], cam), objects._width(pts[b], cam)) / cell
+                joined = ((np.any(hull[b] & shadow[a]) or np.any(hull[a] & shadow[b]))
+                          and gap(hull[a], hull[b]) <= reach)
+            if joined:
+                parent[find(b)] = find(a)
+    lut = np.zeros(max(ids) + 1, np.int32)
+    for i in ids:
+        lut[i] = find(i)
+    return lut[parts]
+
+
+def _reference_components(world, mask, max_distance):
+    """``objects._components`` as of c565bed: the 3D steps' squares summed by NumPy along the rows."""
+    h, w = mask.shape
+    labels = np.zeros((h, w), dtype=np.int32)
+    box = bounding_box(mask)
+    if box is None:
+        return labels
+    x0, y0, x1, y1 = box
+    m, p = mask[y0:y1, x0:x1], world[y0:y1, x0:x1].astype(np.float32, copy=False)
+    hh, ww = m.shape
+    n = int(m.sum())
+    index = np.full((hh, ww), -1, dtype=np.int64)
+    index[m] = np.arange(n)
+    rows, cols = [], []
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1), (0, 2), (2, 0), (2, 2), (2, -2)):
+        a = (slice(0, hh - dy), slice(max(0, -dx), ww - max(0, dx)))
+        b = (slice(dy, hh), slice(max(0, dx), ww - max(0, -dx)))
+        diff = p[a] - p[b]
+        with np.errstate(invalid="ignore"):
+            close = m[a] & m[b] & ((diff * diff).sum(axis=-1) < max_distance * max_distance)
+        rows.append(index[a][close])
+        cols.append(index[b][close])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    _, comp = connected_components(coo_matrix((np.ones(len(r), np.int8), (r, c)), shape=(n, n)), directed=False)
+    labels[y0:y1, x0:x1][m] = comp + 1
+    return labels
+
+
+def _reference_holes_filled(mask, cloud, reach):
+    """``objects._holes_filled`` as of c565bed: over the whole frame."""
+    hole = objects._filled(mask) & ~mask & cloud.valid
+    if not hole.any():
+        return mask
+    with np.errstate(invalid="ignore"):
+        hole &= cloud.ranges <= float(np.max(cloud.ranges[mask])) + reach
+    return mask | hole
+
+
+@pytest.fixture(scope="module")
+def other_tables():
+    """Frames of seeds 1-3's messy tables (other layouts, other tops), with their tables."""
+    out = []
+    for seed in (1, 2, 3):
+        frame = Frame.of(World(generate.mess(generate.tidy(seed, n_objects=7), seed), seed=seed + 1)
+                         .camera.capture())
+        out.append((frame, detect_table(frame.cloud)))
+    return out
+
+
+def test_extraction_is_the_reference(messy, other_tables, monkeypatch):
+    # footprints within boxes, components by coordinates, holes within the mask's box, sizes by
+    # bincount, colour masks and boxes from the TOF box: the objects of the code they replaced
+    frames = [(messy.frame, messy.table)] + other_tables
+    for shadow_share in (0.5, 1.0):                     # 1.0: every pair reaches the shadow test
+        params = Extraction(shadow_share=shadow_share)
+        got = [extract_objects(f.cloud, t, f.registration, params, f.nir) for f, t in frames]
+        with monkeypatch.context() as m:
+            m.setattr(objects, "_footprints", _reference_footprints)
+            m.setattr(objects, "_components", _reference_components)
+            m.setattr(objects, "_holes_filled", _reference_holes_filled)
+            m.setattr(objects, "_describe", _reference_describe)
+            want = [extract_objects(f.cloud, t, f.registration, params, f.nir) for f, t in frames]
+        for g, w in zip(got, want):
+            assert len(g) == len(w) >= 5
+            for a, b in zip(g, w):
+                for name in TableObject.__dataclass_fields__:
+                    x, y = getattr(a, name), getattr(b, name)
+                    assert type(x) is type(y), name
+                    if isinstance(x, np.ndarray):
+                        assert x.dtype == y.dtype and np.array_equal(x, y, equal_nan=True), name
+                    else:
+                        assert x == y, name
+
+
+_describe = objects._describe
+
+
+def _reference_describe(cloud, table, mask, height, registration, p):
+    """``objects._describe`` with the colour mask and box from the whole frames (as of c565bed)."""
+    obj = _describe(cloud, table, mask, height, None, p)
+    if registration is not None:
+        obj.color_mask = registration.color_mask(mask, p.color_margin)
+        obj.color_box = bounding_box(obj.color_mask)
+    return obj
+
+
+def test_colour_region_is_the_whole_images(messy):
+    reg = messy.frame.registration
+    for o in messy.objects:
+        mask, box = reg.color_region(o.tof_mask, 1, o.tof_box)
+        assert np.array_equal(mask, reg.color_mask(o.tof_mask, 1)) and box == bounding_box(mask)
+        rows, cols = reg.pixels(o.tof_mask, o.tof_box)
+        want = reg.pixels(o.tof_mask)
+        assert np.array_equal(rows, want[0]) and np.array_equal(cols, want[1])
+    mask, box = reg.color_region(np.zeros(reg.visible.shape, bool))
+    assert box is None and not mask.any()
 
 
 @pytest.mark.parametrize("sift", [DenseSIFT(), DenseSIFT(step=3, bin_size=4, min_contrast=0.0)])
