@@ -244,23 +244,35 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
             i = parent[i]
         return i
 
-    for a in ids:
-        for b in ids:
-            if a >= b:
-                continue
-            joined = hull[a].overlaps(hull[b])
-            small, large = sorted((len(pts[a]), len(pts[b])))
-            if not joined and use_shadows and small <= shadow_share * large:
-                joined = ((hull[b].overlaps(shadow[a]) or hull[a].overlaps(shadow[b]))
-                          and abs(top(b) - top(a)) <= height_tolerance
-                          and hull[a].gap(hull[b], size) <= shadow_reach * max(
-                              _width(pts[a], cam), _width(pts[b], cam)) / cell)
-            if joined:
-                parent[find(b)] = find(a)
+    for a, b in _meeting_pairs(ids, hull, shadow if use_shadows else hull):
+        joined = hull[a].overlaps(hull[b])
+        small, large = sorted((len(pts[a]), len(pts[b])))
+        if not joined and use_shadows and small <= shadow_share * large:
+            joined = ((hull[b].overlaps(shadow[a]) or hull[a].overlaps(shadow[b]))
+                      and abs(top(b) - top(a)) <= height_tolerance
+                      and hull[a].gap(hull[b], size) <= shadow_reach * max(
+                          _width(pts[a], cam), _width(pts[b], cam)) / cell)
+        if joined:
+            parent[find(b)] = find(a)
     lut = np.zeros(max(ids) + 1, np.int32)
     for i in ids:
         lut[i] = find(i)
     return lut[parts]
+
+
+def _meeting_pairs(ids: list[int], hull: dict, shadow: dict) -> list[tuple[int, int]]:
+    """The pairs (a < b, in the order of two nested loops) whose hulls' boxes meet, or one's hull box
+    the other's shadow box: the only pairs that can join, found for all at once. The joins, and so
+    the labels they leave, are those of testing every pair."""
+    hulls, shadows = (np.array([r[i].box for i in ids]) for r in (hull, shadow))
+    near = _meet(hulls, hulls) | _meet(hulls, shadows)
+    return [(ids[i], ids[j]) for i, j in zip(*np.nonzero(np.triu(near | near.T, 1)))]
+
+
+def _meet(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Whether box ``p[i]`` meets box ``q[j]`` (boxes x0, y0, x1, y1, exclusive), for every i, j."""
+    return ((p[:, None, 0] < q[None, :, 2]) & (q[None, :, 0] < p[:, None, 2])
+            & (p[:, None, 1] < q[None, :, 3]) & (q[None, :, 1] < p[:, None, 3]))
 
 
 def _extent(xy) -> tuple[np.ndarray, np.ndarray]:
@@ -314,6 +326,10 @@ class _Cells:
     @property
     def y1(self) -> int:
         return self.y0 + self.cells.shape[0]
+
+    @property
+    def box(self) -> tuple[int, int, int, int]:
+        return self.x0, self.y0, self.x1, self.y1
 
     def window(self, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
         """The cells of the grid's window [x0, x1) x [y0, y1) (zeros outside this raster)."""
@@ -433,7 +449,10 @@ def _top_points(world, table, mask, height, band: tuple[float, float]) -> np.nda
     so the top's centre is the object's axis (measured on rendered cubes:
     within 8 mm, against 18 mm from all points).
     """
-    top = float(np.nanpercentile(height[mask], 95))
+    heights = height[mask]
+    # An object's pixels are valid (finite heights): then NumPy's plain percentile, the same
+    # arithmetic as its NaN-aware one at a third of the cost, does.
+    top = float(np.percentile(heights, 95) if np.isfinite(heights).all() else np.nanpercentile(heights, 95))
     near_top = mask & (height >= top - max(band[0], band[1] * top))
     chosen = near_top if near_top.sum() >= 5 else mask
     return table.to_table(world[chosen].astype(np.float64))[:, :2].astype(np.float32)

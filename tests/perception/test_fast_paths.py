@@ -135,6 +135,22 @@ def test_footprint_cells_are_the_whole_grids_rasters():
             assert cells[a].overlaps(cells[b]) == bool(np.any(whole[a] & whole[b]))
             outside = cv2.distanceTransform((whole[a] == 0).astype(np.uint8), cv2.DIST_L2, 3)
             assert cells[a].gap(cells[b], shape[::-1]) == float(outside[whole[b] > 0].min())
+    # every pair that shares a cell (hulls, or a hull and the other's "shadow") is among the meeting
+    # pairs, which come in the order of two nested loops
+    pairs = objects._meeting_pairs(list(range(len(cells))), cells, cells[::-1])
+    want = [(a, b) for a in range(len(cells)) for b in range(a + 1, len(cells))
+            if any(x.overlaps(y) for x, y in ((cells[a], cells[b]), (cells[a], cells[::-1][b]),
+                                              (cells[b], cells[::-1][a])))]
+    assert set(want) <= set(pairs) and pairs == sorted(pairs) and len(want) < len(pairs) < 40 * 39 / 2
+
+
+def test_top_percentile_of_finite_heights_is_nanpercentiles(messy):
+    rng = np.random.default_rng(4)
+    height = messy.table.plane.distance(messy.frame.cloud.world.astype(np.float64))
+    samples = [height[o.tof_mask] for o in messy.objects] + [rng.normal(size=n) for n in (1, 2, 3, 20, 999)]
+    for h in samples:
+        assert np.isfinite(h).all()
+        assert float(np.percentile(h, 95)) == float(np.nanpercentile(h, 95))
 
 
 def _reference_footprints(local, parts, camera, cell, link, height_tolerance, use_shadows,
@@ -252,8 +268,8 @@ def test_extraction_is_the_reference(messy, other_tables, monkeypatch):
     # footprints within boxes, components by coordinates, holes within the mask's box, sizes by
     # bincount, colour masks and boxes from the TOF box: the objects of the code they replaced
     frames = [(messy.frame, messy.table)] + other_tables
-    for shadow_share in (0.5, 1.0):                     # 1.0: every pair reaches the shadow test
-        params = Extraction(shadow_share=shadow_share)
+    # shadow_share 1.0: every pair of parts reaches the shadow test
+    for params in (Extraction(), Extraction(shadow_share=1.0), Extraction(shadow_merge=False)):
         got = [extract_objects(f.cloud, t, f.registration, params, f.nir) for f, t in frames]
         with monkeypatch.context() as m:
             m.setattr(objects, "_footprints", _reference_footprints)
