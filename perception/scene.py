@@ -7,7 +7,8 @@ extract the objects on it, compute each object's cues and recognise it;
 for each **unknown** object recognise its material; detect debris with the
 table GMM; and, if a tidy layout is stored, compare. Each stage's wall time
 is recorded in :attr:`Scene.timings` (seconds), which is what
-``benchmarks/perception_latency.py`` reports.
+``benchmarks/perception_latency.py`` reports. Debris detection may run in a
+second thread beside the objects' cues (``workers``), with the same results.
 
 Skills that need one stage call that stage's module directly; this is the
 composition they would otherwise each rebuild.
@@ -16,7 +17,8 @@ composition they would otherwise each rebuild.
 from __future__ import annotations
 
 import time
-from contextlib import contextmanager
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,6 +33,8 @@ from perception.objects import TableObject, extract_objects
 from perception.recognition import Matching, Recognition, Recognizer
 from perception.table import Table, detect_table
 from perception.tidy import Layout, Seen, TidyReport, compare
+
+WORKERS = 2     # threads perceive's stages may use: debris detection in a second one
 
 
 @dataclass
@@ -68,8 +72,22 @@ class Scene:
     timings: dict[str, float] = field(default_factory=dict)
 
 
-def perceive(frame: Frame, models: Models, detection: Detection | None = None) -> Scene:
-    """Run every stage that ``models`` make possible on ``frame``."""
+def perceive(frame: Frame, models: Models, detection: Detection | None = None,
+             workers: int = WORKERS) -> Scene:
+    """Run every stage that ``models`` make possible on ``frame``.
+
+    ``workers`` is how many threads the stages may use. With 2 (the default,
+    :data:`WORKERS`) debris detection runs in a second thread beside the
+    objects' cues, recognition and materials: it needs only the extracted
+    objects, they need nothing of it, and NumPy and OpenCV release the GIL,
+    so with a free core the two overlap. 1 runs every stage in the caller's
+    thread; more than 2 use no more. Each stage reads the same inputs and
+    writes its own results in either thread, so the scene is the same bit
+    for bit; only the ``timings`` of the two overlap (their sum exceeds the
+    wall time).
+    """
+    if workers < 1:
+        raise ValueError(f"perceive needs at least one worker (the caller's thread), not {workers}")
     d = detection or Detection()
     timings: dict[str, float] = {}
     clock = _clock(timings)
@@ -84,6 +102,27 @@ def perceive(frame: Frame, models: Models, detection: Detection | None = None) -
         return Scene(None, timings=timings)
     with clock("objects"):
         objects = extract_objects(cloud, table, registration, d.extraction, frame.nir)
+    with ThreadPoolExecutor(1) if workers > 1 else nullcontext() as pool:
+        debris = None
+        if models.table_model is not None:
+            debris = _submit(pool, _timed, models.table_model.detect, cloud, table, registration,
+                             frame.color, frame.nir, frame.integration_time, objects)
+        seen = _seen(frame, models, objects, clock)
+        regions: list[DebrisRegion] = []
+        if debris is not None:
+            regions, timings["debris"] = debris.result()
+    tidy = None
+    if models.layout is not None:
+        with clock("tidy"):
+            tidy = compare(models.layout, [
+                Seen(s.recognition.name if s.recognition else None, float(s.object.position[0]),
+                     float(s.object.position[1]), s.object.yaw) for s in seen],
+                [r.area for r in regions])
+    return Scene(table, seen, regions, tidy, timings)
+
+
+def _seen(frame: Frame, models: Models, objects: list[TableObject], clock) -> list[SeenObject]:
+    """Each object with its cues, its recognition and (unknown ones) its material."""
     ex = models.extractor
     with clock("features.color"):
         image = ex.balance(frame.color)
@@ -105,20 +144,24 @@ def perceive(frame: Frame, models: Models, detection: Detection | None = None) -
             for s in seen:
                 if s.recognition is None or not s.recognition.known:
                     s.material = models.material_map.classify_object(
-                        cloud, frame.nir, frame.integration_time, s.object.tof_mask)
-    debris: list[DebrisRegion] = []
-    if models.table_model is not None:
-        with clock("debris"):
-            debris = models.table_model.detect(cloud, table, registration, frame.color, frame.nir,
-                                               frame.integration_time, objects)
-    tidy = None
-    if models.layout is not None:
-        with clock("tidy"):
-            tidy = compare(models.layout, [
-                Seen(s.recognition.name if s.recognition else None, float(s.object.position[0]),
-                     float(s.object.position[1]), s.object.yaw) for s in seen],
-                [r.area for r in debris])
-    return Scene(table, seen, debris, tidy, timings)
+                        frame.cloud, frame.nir, frame.integration_time, s.object.tof_mask)
+    return seen
+
+
+def _submit(pool: ThreadPoolExecutor | None, fn, *args) -> Future:
+    """``fn(*args)`` in ``pool``, or here and now without one."""
+    if pool is not None:
+        return pool.submit(fn, *args)
+    done: Future = Future()
+    done.set_result(fn(*args))
+    return done
+
+
+def _timed(fn, *args):
+    """``fn(*args)`` and its wall time (s): a stage in another thread keeps its own clock."""
+    start = time.perf_counter()
+    result = fn(*args)
+    return result, time.perf_counter() - start
 
 
 def _clock(timings: dict[str, float]):

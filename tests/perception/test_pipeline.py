@@ -81,6 +81,40 @@ def test_messy_scene_is_perceived(learned):
     assert set(scene.timings) >= {"plane", "objects", "features.texture", "recognition", "debris", "tidy"}
 
 
+def test_a_second_thread_changes_nothing(learned):
+    # perceive's workers only decide which thread runs debris detection: the scene is the same
+    spill = sf.box((0.05, 0.05, 0.003), (1.1, 0.25, 0.7215), color=(0.3, 0.18, 0.08), rho=0.25)
+    frame = sf.render(_base() + [OBJECTS["red_box"](0.95, 0.03), OBJECTS["blue_can"](1.1, -0.15), spill],
+                      seed=12)
+    models = Models.load(learned, "kitchen", MATCHING)
+    models.material_map = _material_map()
+    one, two = (perceive(Frame.of(frame), models, workers=n) for n in (1, 2))
+    assert one.debris and two.timings.keys() == one.timings.keys()
+    one.timings = two.timings = {}
+    _assert_same(one, two)
+    with pytest.raises(ValueError, match="at least one worker"):
+        perceive(Frame.of(frame), models, workers=0)
+
+
+def _assert_same(a, b, path="scene"):
+    """Equal to the bit: arrays by their bytes, objects field by field."""
+    assert type(a) is type(b), path
+    if isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), path
+    elif isinstance(a, dict):
+        assert list(a) == list(b), path
+        for k in a:
+            _assert_same(a[k], b[k], f"{path}[{k!r}]")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _assert_same(x, y, f"{path}[{i}]")
+    elif hasattr(a, "__dict__"):
+        _assert_same(vars(a), vars(b), path)
+    else:
+        assert a == b or (a != a and b != b), path
+
+
 def _material_map():
     rng = np.random.default_rng(0)
     parts = []
