@@ -13,8 +13,11 @@ Each measured frame is a fresh capture with the head turned slightly, so
 nothing is reused between frames. Every configuration runs on the same
 world side by side: the table plane by RHT and by RANSAC, and BLAS limited
 to one thread or left at its default (small matrix products are far slower
-with two threads on a loaded two-core machine). Wall-clock figures depend on the load
-(printed); ``cpu ms`` is the process's CPU time. Recognition also gets
+with two threads on a loaded two-core machine), all with ``perceive``'s default
+``workers``; one BLAS thread with RHT runs again with the other choice (no
+second thread, or one), since whether a second thread pays depends on a free
+core. Wall-clock figures depend on the load (printed); ``cpu ms`` is the
+process's CPU time (all its threads: it exceeds the wall time where two ran). Recognition also gets
 timed against a database of 2500 views (the paper's 50 per object, made by
 repeating the learned views), under both BLAS settings, since its cost grows
 with the database. The issue's goal, <= 50 ms total per frame, is checked per
@@ -50,7 +53,7 @@ from perception.learning import Detection, layout_of  # noqa: E402
 from perception.material import MaterialMap, PixelSamples  # noqa: E402
 from perception.objects import extract_objects  # noqa: E402
 from perception.recognition import Recognizer, Views  # noqa: E402
-from perception.scene import Models, perceive  # noqa: E402
+from perception.scene import WORKERS, Models, perceive  # noqa: E402
 from perception.table import detect_table  # noqa: E402
 from perception.debris import TableModel  # noqa: E402
 
@@ -95,6 +98,14 @@ def build_models(args, rng, tidy_world) -> tuple[Models, dict]:
 
 
 BLAS = {"one BLAS thread": 1, "default BLAS threads": None}
+# (BLAS, plane method, perceive's workers): each BLAS setting with both methods at perceive's
+# default workers, and one BLAS thread with RHT again at the other choice (threads or none).
+OTHER_WORKERS = 1 if WORKERS > 1 else 2
+CONFIGS = [(b, m, WORKERS) for b in BLAS for m in ("rht", "ransac")] + [("one BLAS thread", "rht", OTHER_WORKERS)]
+
+
+def _label(blas: str, method: str, workers: int) -> str:
+    return f"{blas}, {method}" + ("" if workers == WORKERS else f", {workers} worker{'s' * (workers > 1)}")
 
 
 def measure(args) -> dict:
@@ -105,29 +116,29 @@ def measure(args) -> dict:
     world = World(mess, seed=args.seed + 1)
     world.camera.capture()                              # warm the renderer
     runs, counts = {}, []
-    for label, limit in BLAS.items():
-        for method in ("rht", "ransac"):
-            samples = {s: [] for s in STAGES}
-            totals, cpu = [], []
-            with threadpool_limits(limit) if limit else contextlib.nullcontext():
-                for k in range(args.frames + 1):
-                    world.joints.set_positions({"head_pan_joint": 0.03 * np.sin(k),
-                                                "head_tilt_joint": 0.45 + 0.02 * np.cos(k)})
-                    frame = Frame.of(world.camera.capture())
-                    w0, c0 = time.perf_counter(), time.process_time()
-                    scene = perceive(frame, models, Detection(method=method))
-                    wall, proc = time.perf_counter() - w0, time.process_time() - c0
-                    if k == 0:
-                        continue                        # first call pays imports and caches
-                    for s in STAGES:
-                        samples[s].append(scene.timings.get(s, 0.0))
-                    totals.append(wall)
-                    cpu.append(proc)
-                    counts.append((len(scene.objects), len(scene.debris),
-                                   sum(1 for s in scene.objects if s.recognition and not s.recognition.known)))
-            runs[f"{label}, {method}"] = {"stages": {s: _stats(v) for s, v in samples.items()},
-                                          "total": _stats(totals),
-                                          "cpu_ms_median": round(1000 * statistics.median(cpu), 2)}
+    for blas, method, workers in CONFIGS:
+        limit = BLAS[blas]
+        samples = {s: [] for s in STAGES}
+        totals, cpu = [], []
+        with threadpool_limits(limit) if limit else contextlib.nullcontext():
+            for k in range(args.frames + 1):
+                world.joints.set_positions({"head_pan_joint": 0.03 * np.sin(k),
+                                            "head_tilt_joint": 0.45 + 0.02 * np.cos(k)})
+                frame = Frame.of(world.camera.capture())
+                w0, c0 = time.perf_counter(), time.process_time()
+                scene = perceive(frame, models, Detection(method=method), workers=workers)
+                wall, proc = time.perf_counter() - w0, time.process_time() - c0
+                if k == 0:
+                    continue                        # first call pays imports and caches
+                for s in STAGES:
+                    samples[s].append(scene.timings.get(s, 0.0))
+                totals.append(wall)
+                cpu.append(proc)
+                counts.append((len(scene.objects), len(scene.debris),
+                               sum(1 for s in scene.objects if s.recognition and not s.recognition.known)))
+        runs[_label(blas, method, workers)] = {
+            "workers": workers, "stages": {s: _stats(v) for s, v in samples.items()},
+            "total": _stats(totals), "cpu_ms_median": round(1000 * statistics.median(cpu), 2)}
     big = {}
     for label, limit in BLAS.items():
         with threadpool_limits(limit) if limit else contextlib.nullcontext():

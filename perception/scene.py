@@ -34,7 +34,7 @@ from perception.recognition import Matching, Recognition, Recognizer
 from perception.table import Table, detect_table
 from perception.tidy import Layout, Seen, TidyReport, compare
 
-WORKERS = 2     # threads perceive's stages may use: debris detection in a second one
+WORKERS = 1     # threads perceive's stages may use by default (2: debris detection in a second)
 
 
 @dataclass
@@ -76,15 +76,16 @@ def perceive(frame: Frame, models: Models, detection: Detection | None = None,
              workers: int = WORKERS) -> Scene:
     """Run every stage that ``models`` make possible on ``frame``.
 
-    ``workers`` is how many threads the stages may use. With 2 (the default,
-    :data:`WORKERS`) debris detection runs in a second thread beside the
-    objects' cues, recognition and materials: it needs only the extracted
-    objects, they need nothing of it, and NumPy and OpenCV release the GIL,
-    so with a free core the two overlap. 1 runs every stage in the caller's
-    thread; more than 2 use no more. Each stage reads the same inputs and
-    writes its own results in either thread, so the scene is the same bit
-    for bit; only the ``timings`` of the two overlap (their sum exceeds the
-    wall time).
+    ``workers`` is how many threads the stages may use. With 2, debris
+    detection runs in a second thread beside the objects' cues, recognition
+    and materials: it needs only the extracted objects, they need nothing of
+    it, and NumPy and OpenCV release the GIL, so with a free core the two
+    overlap. The default (:data:`WORKERS`) is 1, every stage in the caller's
+    thread: with no core to spare (another process busy, or OpenCV's own
+    threads in SIFT) the two threads only contend for the GIL and the frame
+    takes longer; more than 2 use no more. Each stage reads the same inputs
+    and writes its own results in either thread, so the scene is the same
+    bit for bit; only the ``timings`` of the two overlap.
     """
     if workers < 1:
         raise ValueError(f"perceive needs at least one worker (the caller's thread), not {workers}")
