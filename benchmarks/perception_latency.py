@@ -101,7 +101,8 @@ BLAS = {"one BLAS thread": 1, "default BLAS threads": None}
 # (BLAS, plane method, perceive's workers): each BLAS setting with both methods at perceive's
 # default workers, and one BLAS thread with RHT again at the other choice (threads or none).
 OTHER_WORKERS = 1 if WORKERS > 1 else 2
-CONFIGS = [(b, m, WORKERS) for b in BLAS for m in ("rht", "ransac")] + [("one BLAS thread", "rht", OTHER_WORKERS)]
+CONFIGS = [(b, m, WORKERS) for b in BLAS for m in ("rht", "ransac")] + \
+    [("one BLAS thread", "rht", OTHER_WORKERS)]
 
 
 def _label(blas: str, method: str, workers: int) -> str:

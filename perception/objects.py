@@ -316,7 +316,8 @@ class _Cells:
         cells = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
         cv2.fillConvexPoly(cells, hull - lo, 1)
         if grow > 0:
-            cells = cv2.dilate(cells, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1)))
+            disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1))
+            cells = cv2.dilate(cells, disc)
         return cls(cells, int(lo[0]), int(lo[1]))
 
     @property
