@@ -8,9 +8,10 @@ doc: >
   where its rim is taken for dirt); the other side's looks cover the rest.
   A vacuum pass moves the base, so each look starts from the side again.
   The known objects are back in their places by now: none is set aside to
-  reach a spill (a put-back is never exact, and the first benchmark run
-  that allowed it ended with a vase 16 cm off); such a spill is left to the
-  next round's views, whose vacuuming comes before the objects go back.
+  reach a spill, since a put-back can fail, and vacuum_regions then leaves
+  the object where it set it aside (seed 3's vase, 16 cm off, after a
+  view's vacuuming in the second round); such a spill is left to the next
+  round's views, whose vacuuming comes before the objects go back.
 
 params:
   table: {type: str, default: table}
