@@ -84,16 +84,18 @@ class Table:
         hull = cv2.convexHull(np.vstack([self.polygon, rect]).astype(np.float32))[:, 0].astype(np.float64)
         return replace(self, polygon=hull, _rasters={})
 
-    def near_part(self, viewpoint: np.ndarray, share: float) -> "Table":
-        """This top cut to ``share`` of its depth, measured from its edge nearest ``viewpoint`` (world).
+    def near_part(self, viewpoint: np.ndarray, share: float, trim: float = 0.0) -> "Table":
+        """This top cut to ``share`` of its depth, measured from its edge nearest ``viewpoint`` (world),
+        and ``trim`` metres in from that edge.
 
         The depth runs along the table axis the viewpoint lies furthest out on.
         Seen from beside the table, the far half lies at a grazing angle, where
         a centimetre of error in the plane or the frame carries pixels of the
         far rim and beyond onto the top; a view trusted only for its near part
-        leaves the rest to a view from the other side.
+        leaves the rest to a view from the other side. The near edge, seen from
+        just above it, shows its rounded rim and side face among the top's pixels.
         """
-        if share >= 1.0:
+        if share >= 1.0 and trim <= 0.0:
             return self
         p = self.to_table(np.asarray(viewpoint, dtype=np.float64))[:2]
         lo, hi = self.polygon.min(axis=0), self.polygon.max(axis=0)
@@ -101,8 +103,9 @@ class Table:
         axis = int(np.argmax(np.abs(p - centre) / half))
         sign = 1.0 if p[axis] >= centre[axis] else -1.0
         near = hi[axis] if sign > 0 else lo[axis]
-        bound = near - sign * share * (hi[axis] - lo[axis])
-        return replace(self, polygon=_clipped(self.polygon, axis, bound, sign), _rasters={})
+        polygon = _clipped(self.polygon, axis, near - sign * share * (hi[axis] - lo[axis]), sign)
+        polygon = _clipped(polygon, axis, near - sign * trim, -sign)
+        return replace(self, polygon=polygon, _rasters={})
 
     def yaw_of(self, world_yaw: float) -> float:
         """A world-frame heading about z expressed as a table-frame yaw."""

@@ -22,6 +22,9 @@ class DetectDebris(Skill):
         near_part: float = Field(1.0, gt=0.0, le=1.0)
         """Share (0-1] of the table's depth searched, from the edge nearest the camera: a view from a
         long side sees its far half at a grazing angle, and leaves it to the view from the other side."""
+        near_edge: float = Field(0.0, ge=0.0, le=0.1)
+        """Metres in from the edge nearest the camera left out: seen from just above it, the edge's rim
+        and side face pass for a strip of dirt."""
 
     inputs = {"observation": Observation, "table": TableEstimate, "objects": list[SceneObject]}
     outputs = {"debris": list[DebrisRegion]}
@@ -30,8 +33,8 @@ class DetectDebris(Skill):
     def start(self) -> None:
         observation, table, objects = self.read("observation"), self.read("table"), self.read("objects")
         perception = self.service("perception")
-        near_part = self.params.near_part
-        self.job = self.spawn(lambda token: perception.debris(observation, table, objects, near_part))
+        p = self.params
+        self.job = self.spawn(lambda token: perception.debris(observation, table, objects, p.near_part, p.near_edge))
 
     def update(self) -> Status:
         if not self.job.done():

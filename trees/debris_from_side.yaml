@@ -21,6 +21,7 @@ params:
     default: [[0.42, 0.5], [0.0, 0.53], [-0.42, 0.5]]
     doc: "head poses (pan, tilt; rad) that together see the near half of the top from the side"
   near_part: {type: float, default: 0.55, doc: "share of the top's depth, from the near edge, that a look searches"}
+  near_edge: {type: float, default: 0.02, doc: "metres in from the near edge a look leaves out (its rim and side face)"}
   standoff: {type: float, default: 0.25, doc: "metres from the base's front to the table edge"}
   max_table_offset: {type: float, default: 0.05}
 
@@ -59,7 +60,7 @@ root:
                   params: {table: "${table}", max_offset: "${max_table_offset}"}
                   remap: {observation: $observation, table_seen: $table_seen, robot_pose: $robot_pose}
               - detect_objects: {table: $table_seen, objects: $present}
-              - detect_debris: {table: $table_seen, objects: $present, near_part: "${near_part}"}
+              - detect_debris: {table: $table_seen, objects: $present, near_part: "${near_part}", near_edge: "${near_edge}"}
               - selector:
                   name: vacuum
                   children:

@@ -458,13 +458,13 @@ class Perception:
                                   f"learn_table on it while it is tidy")
         return model
 
-    def debris(self, observation: Observation, table: TableEstimate,
-               objects: Sequence[SceneObject], near_part: float = 1.0) -> list[DebrisRegion]:
+    def debris(self, observation: Observation, table: TableEstimate, objects: Sequence[SceneObject],
+               near_part: float = 1.0, near_edge: float = 0.0) -> list[DebrisRegion]:
         """Patches of debris on the table, outside the objects, most unlike the table first.
 
         ``near_part`` < 1 searches only that share of the top's depth from the
-        edge nearest the camera, on the top this view sees (the memorised
-        extent is for far tops the TOF camera misses).
+        edge nearest the camera, and ``near_edge`` > 0 leaves that many metres
+        in from that edge out (:meth:`perception.table.Table.near_part`).
         """
         if not 0.0 < near_part <= 1.0:
             raise PerceptionError(f"near_part must be in (0, 1] (a share of the table's depth), got {near_part}")
@@ -473,10 +473,9 @@ class Perception:
             frame = self.frame(observation)
             details = [_detail(o, observation) for o in objects]
             top = _table(table)
-            if near_part < 1.0:
-                top = top.near_part(frame.color_pose[:3, 3], near_part)
-            elif self.settings.debris_extent_margin is not None:
+            if self.settings.debris_extent_margin is not None:
                 top = top.extended(table.size, self.settings.debris_extent_margin)
+            top = top.near_part(frame.color_pose[:3, 3], near_part, near_edge)
             regions = model.detect(frame.cloud, top, frame.registration, frame.color, frame.nir,
                                    frame.integration_time, details)
             return [DebrisRegion(f"debris{k + 1}", tuple(float(v) for v in r.table_box), float(r.area),

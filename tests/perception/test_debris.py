@@ -196,6 +196,9 @@ def test_near_part_cuts_the_top_on_the_side_nearest_the_viewpoint():
     assert part.polygon[:, 1].max() == pytest.approx((lo[1] + hi[1]) / 2)
     assert part.polygon[:, 0].min() == pytest.approx(lo[0], abs=0.01)
     assert part.polygon[:, 0].max() == pytest.approx(hi[0], abs=0.01)
+    trimmed = table.near_part(beside, 0.5, trim=0.03).polygon            # and 3 cm in from the near edge
+    assert trimmed[:, 1].min() == pytest.approx(lo[1] + 0.03)
+    assert trimmed[:, 1].max() == pytest.approx((lo[1] + hi[1]) / 2)
     end = table.to_world(np.array([hi[0] + 0.7, 0.1, 0.6]))            # beyond the +x end
     assert table.near_part(end, 0.25).polygon[:, 0].min() == pytest.approx(hi[0] - 0.25 * (hi[0] - lo[0]))
     assert table.near_part(end, 1.0) is table

@@ -165,7 +165,8 @@ def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the
     assert run.status is Status.SUCCESS and run.mock(VERIFY).starts == 1
     looks = [run.mock(SWEEP_DEBRIS[side]) for side in ("+y", "-y")]
     assert [look.starts for look in looks] == [3, 3]                     # three head poses from each side
-    assert all(params["near_part"] == "${near_part}" for look in looks for params in look.params)
+    assert all(params["near_part"] == "${near_part}" and params["near_edge"] == "${near_edge}"
+               for look in looks for params in look.params)
     (swept,) = run.mock(SWEEP_VACUUM["+y"]).inputs
     assert swept["debris"] == [behind] and swept["table"] is TABLE
     assert run.mock(SWEEP_VACUUM["+y"]).params[0]["move_aside"] == 0   # the objects are back: none moves
