@@ -219,14 +219,10 @@ def _footprints(local: np.ndarray, parts: np.ndarray, camera: np.ndarray, cell: 
         scale = cam[2] / np.maximum(cam[2] - p[:, 2], 1e-6)
         hits = cam[:2] + (p[:, :2] - cam[:2]) * scale[:, None]
         shade[i] = np.vstack([p[:, :2], hits])
-    lo, hi = _extent(shade.values())
-    origin = lo - (link + 1) * cell
-    size = np.ceil((hi - origin) / cell).astype(int) + link + 2
+    origin, size = _grid(shade.values(), cell, link)
     if size[0] * size[1] > 4_000_000:      # a shadow reaching the horizon: ignore shadows
         shade = {i: pts[i][:, :2] for i in ids}
-        lo, hi = _extent(shade.values())
-        origin = lo - (link + 1) * cell
-        size = np.ceil((hi - origin) / cell).astype(int) + link + 2
+        origin, size = _grid(shade.values(), cell, link)
     hull = {i: _Cells.of_hull(np.floor((pts[i][:, :2] - origin) / cell).astype(np.int32), link) for i in ids}
     shadow = {i: _Cells.of_hull(np.floor((shade[i] - origin) / cell).astype(np.int32)) for i in ids}
     tops: dict[int, float] = {}
@@ -273,6 +269,13 @@ def _meet(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Whether box ``p[i]`` meets box ``q[j]`` (boxes x0, y0, x1, y1, exclusive), for every i, j."""
     return ((p[:, None, 0] < q[None, :, 2]) & (q[None, :, 0] < p[:, None, 2])
             & (p[:, None, 1] < q[None, :, 3]) & (q[None, :, 1] < p[:, None, 3]))
+
+
+def _grid(xy, cell: float, link: int) -> tuple[np.ndarray, np.ndarray]:
+    """The plan-view grid's origin (m) and size (cells) over arrays of points, ``link`` + 1 cells to spare."""
+    lo, hi = _extent(xy)
+    origin = lo - (link + 1) * cell
+    return origin, np.ceil((hi - origin) / cell).astype(int) + link + 2
 
 
 def _extent(xy) -> tuple[np.ndarray, np.ndarray]:
