@@ -56,6 +56,10 @@ from perception.texture import Codebook
 
 FORMAT = "tablebot-perception"
 SCHEMA_VERSION = 1
+# NumPy parses each stored array's header with ast.literal_eval, and CPython 3.11 builds ASTs
+# unsafely across threads (python/cpython#106905: an intermittent "SystemError: AST constructor
+# recursion depth mismatch" when two threads load models at once): one load at a time per process.
+_DECODE_LOCK = threading.Lock()
 
 _SCHEMA = """
 CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -318,7 +322,7 @@ class Database:
             return None
         row = rows[0]
         try:
-            with np.load(io.BytesIO(row[0]), allow_pickle=False) as npz:
+            with _DECODE_LOCK, np.load(io.BytesIO(row[0]), allow_pickle=False) as npz:
                 arrays = {k: npz[k] for k in npz.files}
         except (ValueError, OSError) as exc:
             raise DatabaseError(f"{self.path}: model {name!r} is damaged ({exc}); learn it "
