@@ -40,6 +40,8 @@ class Heading:
 
     yaw: float        # table frame (rad)
     period: float     # the yaw matters modulo this: pi / 2 square box, pi box, 2 pi mug, 0 round
+    box_yaw: float    # the top's rectangle's long side (mod pi), whatever the period: the yaw of
+                      # one known to be a box that this view sees round (a cube's smeared corner)
 
 
 @dataclass
@@ -61,23 +63,29 @@ class HandleSearch:
 ROUND = 0.85        # a footprint filling less of its rectangle than this, and nearly as wide as long, is round
 NEARLY_ROUND = 0.8  # what "nearly as wide as long" means
 SQUARE = 0.9        # a footprint this nearly as wide as long is square
+BOX_TOP = 0.85      # a top filling this much of its rectangle is a box's, however round the whole footprint
 ROUND_TOP = 0.65    # a top this nearly as wide as long, filling less than ROUND, may have a handle
 DISC = 0.7          # ... and at least this much (a disc fills pi / 4; a carton's corner seen alone, 0.53)
 
 
 def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
-            footprint: tuple[float, float, float], search: HandleSearch | None = None) -> Heading:
+            footprint: tuple[float, float, float], search: HandleSearch | None = None,
+            box_top: float | None = BOX_TOP) -> Heading:
     """The heading of an object from its top's plan-view points and all its points.
 
     ``top``: (n, 2) table-frame x, y of the top, ``top_rect`` their
     ``cv2.minAreaRect``; ``points``: (m, 3) table-frame points of the whole
     object (z = height above the table); ``camera``: the camera's
     table-frame x, y; ``footprint``: the length and width of all the points'
-    minimum-area rectangle and the share of it their convex hull fills.
+    minimum-area rectangle and the share of it their convex hull fills;
+    ``box_top``: a nearly square footprint whose top fills at least this
+    share of its rectangle is a square box's (None: the footprint decides).
     """
     length, width, fill = footprint
     top32 = top.astype(np.float32)
     (cx, cy), (tw, th), angle = top_rect
+    long_side = math.radians(angle) if tw >= th else math.radians(angle + 90.0)
+    box_yaw = _wrap_to(long_side, math.pi)
     top_fill = cv2.contourArea(cv2.convexHull(top32)) / max(tw * th, 1e-12)
     if min(tw, th) > ROUND_TOP * max(tw, th) and DISC <= top_fill < ROUND:
         search = search or HandleSearch()
@@ -86,12 +94,18 @@ def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
                   else cv2.minEnclosingCircle(top32)[1])
         handle = _handle(centre, radius, points, camera, search)
         if handle is not None:
-            return Heading(handle, 2 * math.pi)
+            return Heading(handle, 2 * math.pi, box_yaw)
     if fill < ROUND and width > NEARLY_ROUND * length:
-        return Heading(0.0, 0.0)
+        if box_top is None or top_fill < box_top:
+            return Heading(0.0, 0.0, box_yaw)
+        return Heading(_wrap_to(long_side, math.pi / 2), math.pi / 2, box_yaw)   # a cube's corner smeared round
     period = math.pi / 2 if width > SQUARE * length else math.pi
-    yaw = math.radians(angle) if tw >= th else math.radians(angle + 90.0)
-    return Heading(float((yaw + period / 2) % period - period / 2), period)
+    return Heading(_wrap_to(long_side, period), period, box_yaw)
+
+
+def _wrap_to(yaw: float, period: float) -> float:
+    """``yaw`` modulo ``period``, in [-period / 2, period / 2)."""
+    return float((yaw + period / 2) % period - period / 2)
 
 
 def _handle(centre: np.ndarray, radius: float, points: np.ndarray, camera: np.ndarray,

@@ -70,7 +70,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from perception.camera import bounding_box
-from perception.heading import HandleSearch, heading
+from perception.heading import BOX_TOP, HandleSearch, heading
 from perception.cloud import Cloud
 from perception.registration import Registration
 from perception.table import Table
@@ -92,6 +92,7 @@ class TableObject:
     range: float                    # median distance from the camera (m)
     yaw_period: float               # the yaw matters modulo this (0 = not at all: a can, a dish)
     meta: dict = field(default_factory=dict)
+    box_yaw: float = 0.0            # its yaw should it be a box, whatever its period (perception.heading)
 
     @property
     def centroid(self) -> np.ndarray:
@@ -124,6 +125,7 @@ class Extraction:
     color_margin: int = 1           # colour-mask erosion (pixels)
     top_band: tuple[float, float] = (0.008, 0.15)  # the top, for the centre and yaw: m or share of the height
     handle: HandleSearch = field(default_factory=HandleSearch)   # a round top's heading from its handle
+    box_top: float | None = BOX_TOP  # a nearly square footprint with a top this boxy is a square box's
 
 
 def extract_objects(cloud: Cloud, table: Table, registration: Registration | None = None,
@@ -429,7 +431,7 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
     top_rect = cv2.minAreaRect(top)
     (cx, cy), _, _ = top_rect
     facing = heading(top, top_rect, in_table, table.to_table(cloud.origin[None])[0, :2],
-                     (max(w, h), min(w, h), roundness), p.handle)
+                     (max(w, h), min(w, h), roundness), p.handle, p.box_top)
     color_mask = color_box = None
     if registration is not None:
         color_mask, color_box = registration.color_region(mask, p.color_margin, tof_box)
@@ -438,7 +440,7 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
         color_box=color_box, position=np.array([cx, cy]), yaw=facing.yaw,
         size=(float(max(w, h)), float(min(w, h)), float(np.nanmax(heights[inside]))),
         roundness=roundness, range=float(np.median(cloud.ranges[crop][inside])),
-        yaw_period=facing.period)
+        yaw_period=facing.period, box_yaw=facing.box_yaw)
 
 
 def _top_points(world, table, mask, height, band: tuple[float, float]) -> np.ndarray:

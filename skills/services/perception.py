@@ -386,6 +386,7 @@ class Perception:
             best = min(candidates, key=lambda i: math.hypot(out[i].position[0] - p.x, out[i].position[1] - p.y))
             o = out[best]
             error = math.hypot(o.position[0] - p.x, o.position[1] - p.y)
+            o = as_learned(o, p.yaw_period)
             ok = error <= s.position_tolerance and yaw_error(o.yaw, p.yaw, _period(p, o)) <= s.yaw_tolerance
             out[best] = dataclasses.replace(o, target=(p.x, p.y, p.yaw), target_period=p.yaw_period,
                                             in_place=bool(ok))
@@ -447,7 +448,9 @@ class Perception:
                 found = self.recognize(observation, found, table)
             best = min(found, key=lambda o: math.dist(o.position, obj.position))
             limit = self.settings.association if within is None else within
-            return best if math.dist(best.position, obj.position) <= limit else None
+            if math.dist(best.position, obj.position) > limit:
+                return None
+            return best if obj.target_period is None else as_learned(best, obj.target_period)
 
     # -- debris -----------------------------------------------------------------------
 
@@ -964,21 +967,32 @@ class _Cluster:
 
         A round thing's footprint is often not quite round in one view (part
         of it hidden), so it is round if a third of the views saw it round,
-        if the views disagree on its yaw, or if it is hardly longer than wide
-        (the catalogue's boxes are square, or 1.5 times longer than wide).
+        if the views that saw a heading disagree on it, or if it is hardly
+        longer than wide (the catalogue's boxes are square, or 1.5 times
+        longer than wide). But a cube seen corner-on looks round too, in
+        some views (seed 34's in two of six: learned round, it was put back
+        34 deg off), so more views seeing it square outvote those (a can's
+        top rarely looks square: ``perception.heading``).
         """
         handled = [o.yaw for _, o in self.members if o.yaw_period == TURN]
         if len(handled) >= min(2, len(self.members)) and _spread(handled, TURN) <= YAW_NOISE:
             return TURN     # a handle seen, and seen alike: no round thing shows one (perception.heading)
         periods = [float(o.yaw_period) for _, o in self.members if o.yaw_period != TURN]
-        if not periods or 3 * periods.count(0.0) >= len(periods):
+        round_, square = periods.count(0.0), periods.count(math.pi / 2)
+        if not periods or (3 * round_ >= len(periods) and square <= round_):
             return 0.0
         period = max(set(periods), key=periods.count)
-        if len(self.members) > 1 and _spread([o.yaw for _, o in self.members], period) > YAW_NOISE:
+        headed = [o.yaw for o in self._headed(period)]
+        if len(headed) > 1 and _spread(headed, period) > YAW_NOISE:
             return 0.0      # its yaw is not seen alike from two views: a round thing's partial footprint
         if period == math.pi and np.median([o.size[0] / max(o.size[1], 1e-6) for _, o in self.members]) < 1.3:
             return 0.0      # hardly longer than wide: the yaw of such a footprint is noise
         return period
+
+    def _headed(self, period: float) -> list[TableObject]:
+        """The members whose yaw means something modulo ``period``: not a round view's (its yaw is a
+        placeholder 0), nor a square view's when the object is oblong (its yaw is modulo a quarter turn)."""
+        return [o for _, o in self.members if o.yaw_period not in (0.0, TURN) and o.yaw_period >= period]
 
     @property
     def yaw(self) -> float:
@@ -989,7 +1003,7 @@ class _Cluster:
         period = self.yaw_period
         if period <= 0:
             return 0.0
-        members = [o for _, o in self.members if (o.yaw_period == TURN) == (period == TURN)]
+        members = [o for _, o in self.members if o.yaw_period == TURN] if period == TURN else self._headed(period)
         k = 2 * math.pi / period
         s = sum(math.sin(k * o.yaw) for o in members)
         c = sum(math.cos(k * o.yaw) for o in members)
@@ -1066,6 +1080,23 @@ def unmerged(clusters: list[_Cluster], grow: float = 0.01) -> list[_Cluster]:
                    for bigger in out):
             out.append(cluster)
     return out
+
+
+def as_learned(seen: SceneObject, learned_period: float) -> SceneObject:
+    """``seen`` as the square box it was learned to be, when this view sees it round.
+
+    A cube seen with a corner towards the camera smears into a round
+    footprint (the TOF's mixed pixels behind the far corner), and from the
+    near side its top's rim can even pass for a handle; its top's
+    rectangle still gives its heading. Only a square box: a can is now and
+    then learned as an oblong one (partial footprints that agree), and
+    given its top's random heading it was turned again every round (seed
+    14's coffee can).
+    """
+    if learned_period != math.pi / 2 or seen.symmetry not in (0.0, TURN) or seen.detail is None:
+        return seen
+    yaw = float((seen.detail.box_yaw + learned_period / 2) % learned_period - learned_period / 2)
+    return dataclasses.replace(seen, yaw=yaw, yaw_period=learned_period, shape="box")
 
 
 def _period(placement: Placement, seen: SceneObject) -> float:

@@ -66,3 +66,40 @@ def test_a_box_faces_its_long_side_modulo_half_a_turn_and_a_square_one_a_quarter
     h = _heading(*box(0.08, 0.08, 2.0))
     assert h.period == pytest.approx(math.pi / 2)
     assert abs((h.yaw - 2.0 + math.pi / 4) % (math.pi / 2) - math.pi / 4) < math.radians(2)
+
+
+def _smeared(yaw: float, disc: bool, side=0.06, spacing=0.002):
+    """A 6 cm cube's top (or a 6 cm can's), and the mixed pixels trailing behind its far edge."""
+    grid = np.mgrid[-side / 2:side / 2 + 1e-9:spacing, -side / 2:side / 2 + 1e-9:spacing].reshape(2, -1).T
+    if disc:
+        grid = grid[np.hypot(*grid.T) <= side / 2]
+    c, s = math.cos(yaw), math.sin(yaw)
+    top = grid @ np.array([[c, s], [-s, c]])
+    far = top[np.argmax(top[:, 0])]
+    tail = np.column_stack([far[0] + np.linspace(0.004, 0.02, 6), np.full(6, far[1]), np.linspace(0.05, 0.01, 6)])
+    return top, np.vstack([np.column_stack([top, np.full(len(top), 0.06)]), tail])
+
+
+@pytest.mark.parametrize("yaw_deg", [40.0, 45.0, 50.0])
+def test_a_cube_with_a_corner_to_the_camera_is_a_square_box_by_its_top(yaw_deg):
+    """The trail behind its far corner makes the whole footprint round; the top still fills its rectangle."""
+    top, points = _smeared(math.radians(yaw_deg), disc=False)
+    xy = points[:, :2].astype(np.float32)
+    _, (w, h), _ = cv2.minAreaRect(xy)
+    fill = cv2.contourArea(cv2.convexHull(xy)) / (w * h)
+    assert fill < 0.85                                                 # round by the footprint alone
+    facing = _heading(top, points)
+    assert facing.period == pytest.approx(math.pi / 2)
+    assert abs((facing.yaw - math.radians(yaw_deg) + math.pi / 4) % (math.pi / 2) - math.pi / 4) < math.radians(2)
+    old = heading(top, cv2.minAreaRect(top.astype(np.float32)), points, CAMERA, (max(w, h), min(w, h), fill),
+                  box_top=None)
+    assert old.period == 0.0                                           # the rule before: round
+    can = _heading(*_smeared(math.radians(yaw_deg), disc=True))
+    assert can.period == 0.0
+
+
+def test_a_round_verdict_keeps_the_top_s_rectangle_for_one_known_to_be_a_box():
+    top, points = _smeared(math.radians(45.0), disc=False)
+    h = heading(top, cv2.minAreaRect(top.astype(np.float32)), points, CAMERA, (0.08, 0.075, 0.8), box_top=None)
+    assert h.period == 0.0
+    assert abs((h.box_yaw - math.radians(45.0) + math.pi / 4) % (math.pi / 2) - math.pi / 4) < math.radians(2)

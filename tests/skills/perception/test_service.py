@@ -10,8 +10,8 @@ import pytest
 
 from perception.objects import TableObject
 from skills.services.knowledge import MemorisedTable
-from skills.services.perception import (HeadModel, _Cluster, assign, associate, certainty, scene_object,
-                                       union_frame, unmerged)
+from skills.services.perception import (HeadModel, _Cluster, as_learned, assign, associate, certainty,
+                                       scene_object, union_frame, unmerged)
 
 T = 0.15   # the unknown threshold
 
@@ -287,3 +287,35 @@ def test_an_object_seen_in_one_view_whose_place_others_show_bare_is_not_learned(
     assert _phantom(once, [view((0.1, 0.2)), view(), view()])           # two views show its place bare
     assert not _phantom(once, [view((0.1, 0.2)), view(), view((0.1, 0.2))])   # one, the other hides it
     assert not _phantom(_Cluster([(0, speck), (1, speck)]), [view((0.1, 0.2)), view((0.1, 0.2)), view()])
+
+
+def test_a_box_seen_round_from_one_view_keeps_the_heading_the_others_agree_on():
+    """Seed 38's soap box: five views see it oblong at -85 deg, one sees it round (its yaw a
+    placeholder 0); it was learned round, and put back at a random heading."""
+    views = [_object(0, 0, yaw=math.radians(y), size=(0.094, 0.06, 0.04), period=math.pi)
+             for y in (-84.7, -84.7, -82.9, -84.3, -82.4)] + [_object(0, 0, size=(0.097, 0.092, 0.04))]
+    box = _Cluster(list(enumerate(views)))
+    assert box.yaw_period == math.pi and math.degrees(box.yaw) == pytest.approx(-83.8, abs=0.2)
+
+
+def test_a_view_that_sees_a_learned_box_round_gives_its_top_s_heading():
+    seen = scene_object("obj1", dataclasses.replace(_object(0, 0, size=(0.086, 0.072, 0.068)),
+                                                    box_yaw=math.radians(50.0)))
+    assert seen.symmetry == 0.0 and seen.shape == "cylinder"
+    cube = as_learned(seen, math.pi / 2)
+    assert cube.symmetry == pytest.approx(math.pi / 2) and cube.shape == "box"
+    assert math.degrees(cube.yaw) == pytest.approx(-40.0)
+    assert as_learned(seen, 0.0) is seen                       # learned round: stays round
+    assert as_learned(seen, math.pi) is seen                   # learned oblong (perhaps a can): as seen
+    oblong = scene_object("obj2", _object(0, 0, yaw=0.3, size=(0.1, 0.05, 0.04), period=math.pi))
+    assert as_learned(oblong, math.pi / 2) is oblong           # this view's own heading stands
+
+
+def test_a_cube_that_some_views_see_round_is_square_when_more_see_it_square():
+    """Seed 34's cube: square in four of six views (yaws -43 to -48 deg modulo a quarter turn), round in two."""
+    views = [_object(0, 0, yaw=math.radians(y), size=(0.086, 0.072, 0.068), period=math.pi / 2)
+             for y in (-42.8, -39.7, -48.2, -43.3)] + [_object(0, 0, size=(0.072, 0.071, 0.068))] * 2
+    cube = _Cluster(list(enumerate(views)))
+    assert cube.yaw_period == pytest.approx(math.pi / 2) and math.degrees(cube.yaw) == pytest.approx(-43.5, abs=0.5)
+    can = _Cluster(list(enumerate(views[:1] + views[4:])))                # one square view against two round
+    assert can.yaw_period == 0.0
