@@ -24,7 +24,6 @@ added with the default); the median for the rim; the default rim, 1 cm gap.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from dataclasses import replace
@@ -35,7 +34,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from figures import write_json  # noqa: E402
+import seeded  # noqa: E402
 from hardware.sim import catalogue  # noqa: E402
 from hardware.sim.scene import Scene  # noqa: E402
 from hardware.sim.world import World  # noqa: E402
@@ -145,21 +144,14 @@ def table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _worth_a_look(result: dict) -> list[str]:
+    default = result["variants"]["default"]
+    return ["  missed: " + m for m in default["misses"]] + ["  false: " + m for m in default["false_views"]]
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=0, help="picks the spot and the yaws' offset")
-    ap.add_argument("--quick", action="store_true", help="one mug, two others, six yaws")
-    ap.add_argument("--json", type=Path)
-    ap.add_argument("--verbose", action="store_true", help="list the default's misses and false handles")
-    args = ap.parse_args(argv)
-    result = run(args.seed, args.quick)
-    print(table(result))
-    if args.verbose:
-        default = result["variants"]["default"]
-        print("\n".join(["  missed: " + m for m in default["misses"]] + ["  false: " + m for m in default["false_views"]]))
-    if args.json:
-        write_json(args.json, result)
-    return 0
+    return seeded.main(argv, __doc__, run, table, quick="one mug, two others, six yaws",
+                       verbose=("list the default's misses and false handles", _worth_a_look))
 
 
 if __name__ == "__main__":

@@ -25,7 +25,6 @@ before 2026-12-24), and 0.80 / 0.90 for the top.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from dataclasses import replace
@@ -36,7 +35,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from figures import write_json  # noqa: E402
+import seeded  # noqa: E402
 from handles import frame, views  # noqa: E402
 from hardware.sim import catalogue  # noqa: E402
 from perception.objects import Extraction, extract_objects  # noqa: E402
@@ -123,20 +122,13 @@ def table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _worth_a_look(result: dict) -> list[str]:
+    return ["  seen round: " + m for m in result["variants"]["default (top 0.85)"]["misses"]]
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=0, help="picks the spot and the yaws' offset")
-    ap.add_argument("--quick", action="store_true", help="one square box, one oblong, two round things, six yaws")
-    ap.add_argument("--json", type=Path)
-    ap.add_argument("--verbose", action="store_true", help="list the default's boxes seen round")
-    args = ap.parse_args(argv)
-    result = run(args.seed, args.quick)
-    print(table(result))
-    if args.verbose:
-        print("\n".join("  seen round: " + m for m in result["variants"]["default (top 0.85)"]["misses"]))
-    if args.json:
-        write_json(args.json, result)
-    return 0
+    return seeded.main(argv, __doc__, run, table, quick="one square box, one oblong, two round things, six yaws",
+                       verbose=("list the default's boxes seen round", _worth_a_look))
 
 
 if __name__ == "__main__":
