@@ -85,7 +85,7 @@ def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
     top32 = top.astype(np.float32)
     (cx, cy), (tw, th), angle = top_rect
     long_side = math.radians(angle) if tw >= th else math.radians(angle + 90.0)
-    box_yaw = _wrap_to(long_side, math.pi)
+    box_yaw = wrap_yaw(long_side, math.pi)
     top_fill = cv2.contourArea(cv2.convexHull(top32)) / max(tw * th, 1e-12)
     if min(tw, th) > ROUND_TOP * max(tw, th) and DISC <= top_fill < ROUND:
         search = search or HandleSearch()
@@ -98,12 +98,12 @@ def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
     if fill < ROUND and width > NEARLY_ROUND * length:
         if box_top is None or top_fill < box_top:
             return Heading(0.0, 0.0, box_yaw)
-        return Heading(_wrap_to(long_side, math.pi / 2), math.pi / 2, box_yaw)   # a cube's corner smeared round
+        return Heading(wrap_yaw(long_side, math.pi / 2), math.pi / 2, box_yaw)   # a cube's corner smeared round
     period = math.pi / 2 if width > SQUARE * length else math.pi
-    return Heading(_wrap_to(long_side, period), period, box_yaw)
+    return Heading(wrap_yaw(long_side, period), period, box_yaw)
 
 
-def _wrap_to(yaw: float, period: float) -> float:
+def wrap_yaw(yaw: float, period: float) -> float:
     """``yaw`` modulo ``period``, in [-period / 2, period / 2)."""
     return float((yaw + period / 2) % period - period / 2)
 

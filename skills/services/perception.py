@@ -55,6 +55,7 @@ from threadpoolctl import threadpool_limits
 
 from perception.debris import TableModel, TableModelParams
 from perception.frame import Frame
+from perception.heading import wrap_yaw
 from perception.material import MaterialResult
 from perception.objects import Extraction, TableObject, extract_objects
 from perception.plane import Constraint
@@ -1095,8 +1096,8 @@ def as_learned(seen: SceneObject, learned_period: float) -> SceneObject:
     """
     if learned_period != math.pi / 2 or seen.symmetry not in (0.0, TURN) or seen.detail is None:
         return seen
-    yaw = float((seen.detail.box_yaw + learned_period / 2) % learned_period - learned_period / 2)
-    return dataclasses.replace(seen, yaw=yaw, yaw_period=learned_period, shape="box")
+    return dataclasses.replace(seen, yaw=wrap_yaw(seen.detail.box_yaw, learned_period), yaw_period=learned_period,
+                               shape="box")
 
 
 def _period(placement: Placement, seen: SceneObject) -> float:
