@@ -9,7 +9,8 @@ dictionaries: the tidy table when it was learned, the world after
   not count, a box's counts modulo half a turn (a square box's a quarter);
 - every rubbish item in the bin its material calls for (burnable or not);
 - at least ``debris_removed`` (95 %) of the spilt debris area gone (the particles'
-  footprints: a flake counts for more than a grain of salt).
+  footprints: a flake counts for more than a grain of salt); the problem
+  names each spill still there with the share of its area left.
 
 The robot never sees this: it judges itself with ``verify_tidy``.
 """
@@ -69,11 +70,18 @@ def grade(tidy: dict, now: dict, *, position_tolerance: float = 0.03, yaw_tolera
             rubbish.append(f"{o['name']} ({o['material']}): in the {bins.get(o['bin'])} bin, not the {want} one")
     removed = 1.0 - float(now.get("debris_remaining", 0.0))
     debris = [] if removed >= debris_removed else \
-        [f"debris: {removed * 100:.0f} % removed (at least {debris_removed * 100:.0f} % wanted)"]
+        [f"debris: {removed * 100:.0f} % removed (at least {debris_removed * 100:.0f} % wanted){_left(now)}"]
     n_known = sum(o["kind"] == "known" for o in tidy["objects"])
     n_rubbish = sum(o["kind"] == "rubbish" for o in now["objects"])
     return Grade(not known, not rubbish, not debris, removed, known + rubbish + debris,
                  (n_known - len(known), n_known), (n_rubbish - len(rubbish), n_rubbish))
+
+
+def _left(now: dict) -> str:
+    """The spills still there, most left first: which kind of debris a run misses tells why."""
+    left = sorted(((d["area"] / d["initial_area"], d["kind"]) for d in now.get("debris", ())
+                   if d["initial_area"] > 0 and d["area"] > 0), reverse=True)
+    return "; left: " + ", ".join(f"{kind} {share * 100:.0f} %" for share, kind in left) if left else ""
 
 
 def _yaw_error(spec, a: float, b: float) -> float:

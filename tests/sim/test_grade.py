@@ -63,3 +63,8 @@ def test_rubbish_must_be_in_the_bin_of_its_material_and_debris_mostly_gone():
     assert g.known and not g.rubbish and g.debris and "bin, not the" in g.problems[0]
     now["debris_remaining"] = 0.06
     assert not grade(tidy, now).debris
+    spill, *gone = now["debris"]
+    spill["area"] = spill["initial_area"] / 4                # a quarter of one spill left, the others gone
+    for d in gone:
+        d["area"] = 0.0
+    assert grade(tidy, now).problems[-1] == f"debris: 94 % removed (at least 95 % wanted); left: {spill['kind']} 25 %"
