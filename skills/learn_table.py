@@ -20,6 +20,13 @@ class LearnTable(Skill):
     get stable names from their colour and shape (``red_cylinder``,
     ``white_box_2``). An image of the first observation with the names is
     attached to the run record.
+
+    ``extent`` holds views that count for the table's extent only (not its
+    objects or appearance): from its near end the TOF camera does not
+    reach the far end of a long or dark top, and a memorised rectangle
+    that stops short of it makes clean_table take that end, seen from
+    beside the table, for a robot not where it thinks. Empty: the
+    observations' tops alone.
     """
 
     class Params(Skill.Params):
@@ -30,16 +37,16 @@ class LearnTable(Skill):
         replace: bool = True
         """Replace objects already learned under these names (False: fail instead)."""
 
-    inputs = {"observations": list[Observation]}
+    inputs = {"observations": list[Observation], "extent": list[Observation]}
     services = ("perception",)
 
     def start(self) -> None:
-        observations = list(self.read("observations"))
+        observations, extent = list(self.read("observations")), list(self.read("extent"))
         perception = self.service("perception")
         p = self.params
 
         def work(token):
-            learned = perception.learn_table(observations, p.table, p.names, p.replace)
+            learned = perception.learn_table(observations, p.table, p.names, p.replace, extent)
             self.attach("learned.png", perception.annotate(learned.first, learned.shown,
                                                            title=f"learned {p.table}"))
             return learned

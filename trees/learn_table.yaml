@@ -4,9 +4,10 @@ doc: >
   The learning phase (Attamimi et al. 2013): run once while the table is tidy,
   with the robot standing in front of it, facing it, about 0.5 m from its edge.
   Maps the room with the laser (the pose it stands in becomes the map frame),
-  observes the tidy table from several head poses there and from closer, learns
-  it (its pose, size and height, the clean top's colour/NIR GMM for debris,
-  every object on it from all its views, and each object's place), stores where
+  observes the tidy table from several head poses there and from closer, and
+  its two ends from beside it, learns it (its pose, size and height, the clean
+  top's colour/NIR GMM for debris, every object on it from all its views, and
+  each object's place), stores where
   the bins stand, and checks that the table seen again from where clean_table
   looks at it is the tidy state memorised.
 
@@ -30,6 +31,10 @@ params:
     type: "list[list[float]]"
     default: [[0.0, 0.35], [0.0, 0.6], [0.35, 0.5], [-0.35, 0.5]]
     doc: "head poses (pan, tilt; rad) to observe the tidy table from: far and near half, left and right"
+  end_views:
+    type: "list[list[float]]"
+    default: [[0.7, 0.45], [-0.7, 0.45]]
+    doc: "head poses (pan, tilt; rad) that see the table's two ends from beside its middle"
   names:
     type: "list[str] | None"
     default: null
@@ -39,6 +44,7 @@ blackboard:
   robot_pose: Pose2D
   observation: Observation
   observations: {type: "list[Observation]", default: [], doc: the views learning is made from}
+  extent: {type: "list[Observation]", default: [], doc: "views of the table's ends, for its extent only"}
   verdict: TidyVerdict
 
 root:
@@ -67,6 +73,14 @@ root:
         heads: ${views}
         append: true
     - learn_table: {name: memorise, table: "${table}", names: "${names}"}
+
+    # Nor does the TOF camera see the far end of a dark top from there (a walnut top 1.4 m
+    # long comes out 3-10 cm short), and clean_table would take that end, seen from beside
+    # the table, for the robot not being where it thinks. From beside the table both ends
+    # are near: look at each, and learn the table again with them for its extent.
+    - navigate_to: {goal: table, table: "${table}", toward: [0.0, 5.0], standoff: 0.25, name: step_beside}
+    - observe: {name: observe_ends, heads: "${end_views}", observations: $extent}
+    - learn_table: {name: memorise_extent, table: "${table}", names: "${names}"}
 
     # Bins: the operator's measurements in the table frame, snapped onto the bins the laser sees.
     - teach_bins:

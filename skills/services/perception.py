@@ -23,7 +23,8 @@ What it adds to the pure pipeline:
   memorised **target** and **in-place** test of each known object (3 cm and
   15 degrees modulo the object's symmetry, as the tidy check).
 - **Learning from several viewpoints** (:meth:`Perception.learn_table`):
-  the table frame from the union of every view's visible top, objects
+  the table frame from the union of every view's visible top (and of
+  views taken for the extent only, from beside a long table), objects
   associated across views by their table-frame position, each learned from
   all its views, the GMM from every view's table pixels, the layout from
   the mean poses.
@@ -543,8 +544,13 @@ class Perception:
     # -- learning ---------------------------------------------------------------------
 
     def learn_table(self, observations: Sequence[Observation], name: str, names: Sequence[str] | None = None,
-                    replace: bool = True) -> "LearnedTable":
+                    replace: bool = True, extent: Sequence[Observation] = ()) -> "LearnedTable":
         """Memorise table ``name`` from observations of it while tidy (see the module docs).
+
+        ``extent`` are further observations that count for the table's
+        extent (and so its frame) only, not for its objects or its
+        appearance: views from beside a long or dark table, whose far end
+        the TOF camera does not reach from its near end.
 
         ``names`` names the objects left to right as the first observation
         shows them (all of them, or an error says how many there are);
@@ -573,6 +579,7 @@ class Perception:
                 if t is not None:
                     views.append(obs)
                     polygons.append(t.polygon)
+            polygons += self._ends(extent, first, polygons)
             pose, size = union_frame(first.pose, polygons)
             tables, clusters = [], []
             for obs in views:
@@ -629,6 +636,30 @@ class Perception:
                      for i, c in enumerate(clusters) for k, o in c.members if k == 0]
             return LearnedTable(name, pose, size, height, sorted(learned, key=lambda o: o.name), len(tables),
                                 tables[0][0], shown)
+
+    def _ends(self, extent: Sequence[Observation], first: Table, polygons: list[np.ndarray]) -> list[np.ndarray]:
+        """The top each of ``extent`` sees, in ``first``'s frame, for the length only: cut to the width
+        the ``polygons`` show (from beside the table, its far side lies at a grazing angle whose rim
+        pixels widen the top).
+
+        A view of an end shows more floor and wall than top: the plane is looked for among the
+        points near the height already learned, or it is not found at all.
+        """
+        if not (extent and polygons):
+            return []
+        height = float(first.pose[2, 3])
+        near_top = Constraint(offset_range=(height - 0.05, height + 0.05))
+        seen = np.concatenate(polygons)[:, 1]
+        out = []
+        for obs in extent:
+            cloud = self.frame(obs).cloud
+            with np.errstate(invalid="ignore"):
+                near = cloud.valid & (np.abs(cloud.world[..., 2] - height) < 0.05)
+            t = detect_table(dataclasses.replace(cloud, valid=near), self.settings.method, near_top,
+                             reference=first.pose)
+            if t is not None:
+                out.append(np.column_stack([t.polygon[:, 0], np.clip(t.polygon[:, 1], seen.min(), seen.max())]))
+        return out
 
     def learn_object(self, observations: Sequence[Observation], name: str, table: str | None = None,
                      near: tuple[float, float] | None = None, replace: bool = False) -> int:

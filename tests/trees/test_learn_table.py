@@ -8,15 +8,16 @@ from py_trees.common import Status
 
 from executive.testing import Mock
 from skills.types import TidyVerdict
-from tree_mocks import DOCKED, START, VIEWPOINT, load, observers, unsure
+from tree_mocks import DOCKED, SIDE, START, VIEWPOINT, load, observers, unsure
 
 LEARN_TABLE = Path(__file__).resolve().parents[2] / "trees" / "learn_table.yaml"
 VIEWS = [[0.0, 0.3], [0.3, 0.5]]
-PARAMS = {"table": "kitchen", "views": VIEWS, "names": ["cup", "plate"], "burnable": [-1.0, 0.9],
+ENDS = [[0.6, 0.4], [-0.6, 0.4]]
+PARAMS = {"table": "kitchen", "views": VIEWS, "end_views": ENDS, "names": ["cup", "plate"], "burnable": [-1.0, 0.9],
           "unburnable": [-1.1, -0.8], "bin_snap": 0.2}
 VERIFY = "**/check_learned/verify_tidy"
 STEPS = ["stow_arm", "map_room", "observe_from_start", "first_look", "step_up", "observe_from_closer", "memorise",
-         "teach_bins", "go_to_viewpoint/sequence/stow_arm", "go_to_viewpoint/sequence/navigate_to", "observe_again",
+         "step_beside", "observe_ends", "memorise_extent", "teach_bins", "go_to_viewpoint/sequence/stow_arm", "go_to_viewpoint/sequence/navigate_to", "observe_again",
          "check_learned/verify_tidy"]
 
 
@@ -28,9 +29,11 @@ def learn(run_tree, mocks=None, skills=None):
         "**/stow_arm": "success",
         "**/map_room": Mock(writes={"robot_pose": START}),
         "**/step_up": Mock(writes={"robot_pose": DOCKED}),
+        "**/step_beside": Mock(writes={"robot_pose": SIDE}),
         "**/go_to_viewpoint/sequence/navigate_to": Mock(writes={"robot_pose": VIEWPOINT}),
         "**/first_look": "success",
         "**/memorise": "success",
+        "**/memorise_extent": "success",
         "**/teach_bins": "success",
         VERIFY: Mock(writes={"verdict": TidyVerdict(tidy=True, score=0.98)}),
         **observers(nodes),
@@ -55,7 +58,8 @@ def logs(run, level: str) -> list[str]:
 
 
 def test_the_steps_run_once_each_in_order(run_tree):
-    """Stow, map the room, observe and learn, step up, observe and learn again, teach the bins, verify."""
+    """Stow, map the room, observe and learn, step up, observe and learn again, step beside the table and
+    learn its extent from its ends, teach the bins, verify."""
     run, _ = learn(run_tree)
     assert run.status is Status.SUCCESS
     assert started(run) == STEPS
@@ -69,14 +73,19 @@ def test_each_step_gets_the_observations_and_parameters_it_needs(run_tree):
     run, nodes = learn(run_tree)
     heads = [tuple(h) for h in VIEWS]
 
-    def seen(pattern):
+    def seen(pattern, port="observations"):
         (inputs,) = run.mock(pattern).inputs
-        return [(o.base, o.head) for o in inputs["observations"]]
+        return [(o.base, o.head) for o in inputs[port]]
 
     assert seen("**/first_look") == [(START, h) for h in heads]
+    assert seen("**/first_look", "extent") == seen("**/memorise", "extent") == []
     assert seen("**/memorise") == [(START, h) for h in heads] + [(DOCKED, h) for h in heads]
+    assert seen("**/memorise_extent") == seen("**/memorise")            # the objects: from the same views
+    assert seen("**/memorise_extent", "extent") == [(SIDE, tuple(h)) for h in ENDS]
     assert seen(VERIFY) == [(VIEWPOINT, h) for h in heads]
-    for step in ("first_look", "memorise"):
+    step_beside = nodes["learn_table/sequence/step_beside"].params
+    assert step_beside.table == "kitchen" and step_beside.toward == (0.0, 5.0)
+    for step in ("first_look", "memorise", "memorise_extent"):
         params = nodes[f"learn_table/sequence/{step}"].params
         assert (params.table, params.names) == ("kitchen", ["cup", "plate"])
     bins = nodes["learn_table/sequence/teach_bins"].params

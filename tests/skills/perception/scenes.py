@@ -111,6 +111,7 @@ BLACKBOARD = """
 blackboard:
   observation: Observation
   observations: {type: "list[Observation]", default: []}
+  extent: {type: "list[Observation]", default: []}
   table: TableEstimate
   objects: "list[SceneObject]"
   object: SceneObject

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hardware.sim.poses import se2
-from scenes import BLACKBOARD, failures, run, run_skills, skills, world_T_map
+from scenes import BLACKBOARD, drive_to, failures, run, run_skills, skills, world_T_map
 from skills.robots.sim import lockstep
 
 LEARN = """
@@ -218,6 +218,34 @@ def test_learning_with_the_operators_names(robot):
         local = np.linalg.solve(frame.color_pose, pose @ [p.x, p.y, 0.0, 1.0])
         us.append(frame.color_intrinsics.fx * local[0] / local[2])
     assert us == sorted(us)
+
+
+def test_the_ends_seen_from_beside_a_long_dark_table_give_its_length(tmp_path):
+    """Seed 9's walnut top, 1.4 m long: from its near end the TOF camera does not reach its far end."""
+    services = lockstep({"seed": 9, "state": "tidy", "knowledge": str(tmp_path / "site.db")})
+    try:
+        outcome, bb, entries = run(services, LEARN)
+        assert outcome.result == "success", failures(entries)
+        short = services.knowledge.table("table")
+        before = {p.name: short.pose @ [p.x, p.y, 0.0, 1.0] for p in services.knowledge.db.layout("table").placements}
+        drive_to(services, (2.0, 0.95, -math.pi / 2))                    # beside the table's middle, facing it
+        outcome, _, entries = run(services, """
+  sequence:
+    - observe: {heads: [[0.7, 0.45], [-0.7, 0.45]], observations: $extent}
+    - learn_table: {table: table}
+""", blackboard={"observations": bb["observations"]})
+        assert outcome.result == "success", failures(entries)
+        table = services.knowledge.table("table")
+        truth = services.sim.truth()["tables"][0]["size"]
+        assert short.size[0] < truth[0] - 0.03 and abs(table.size[0] - truth[0]) < 0.04
+        assert abs(table.size[1] - truth[1]) < 0.03                     # the grazing far side does not widen it
+        # the frame moved with the extent, the memorised places stay where the objects stand
+        after = {p.name: table.pose @ [p.x, p.y, 0.0, 1.0] for p in services.knowledge.db.layout("table").placements}
+        assert sorted(after) == sorted(before)
+        assert max(np.linalg.norm((after[n] - before[n])[:2]) for n in after) < 0.01
+        assert np.linalg.norm(table.pose[:2, 3] - short.pose[:2, 3]) > 0.02
+    finally:
+        services.close()
 
 
 def test_learn_object_from_views_of_it_turned_by_hand(tmp_path):
