@@ -9,8 +9,9 @@ Regions out of the arm's reach are reached by driving to the table side
 facing them. When the arm cannot pass a region because objects are in
 its way (the wrist above the nozzle meets a tall neighbour from every
 side), up to ``move_aside`` of them are set down on free spots of the
-table, the region is passed, and each is put back where it stood, as a
-person clears a spot before wiping it. The skill succeeds when every
+table (the next in the way once the first is gone too), the region is
+passed, and each is put back where it stood, as a person clears a spot
+before wiping it. The skill succeeds when every
 region was passed; one that could not be (out of reach from every side,
 still blocked) does not stop the others, and the failure names them.
 """
@@ -102,23 +103,38 @@ class VacuumRegions(WorkerSkill):
         return out
 
     def _cleared(self, m, vac, region: DebrisRegion, blockers: list[SceneObject], token) -> float:
-        """Set ``blockers`` aside, pass ``region``, put them back where they stood (also when the pass fails)."""
+        """Set ``blockers`` aside, pass ``region``, put them back where they stood (also when the pass fails).
+
+        A spill among several objects shows the next in the way only once the first is gone: while
+        the pass still names another and fewer than ``move_aside`` are aside, that one goes too.
+        """
         nav, gripper, perception = self.service("navigation"), self.service("gripper"), self.service("perception")
         common = dict(progress=None, event=self.event)
         aside = []
         try:
-            for obj in blockers:
-                objects = self._current(m)
-                spots = [p for p in free_spots(self.table, objects, obj, obj.position, count=400)
-                         if _clear_of(p, region, margin=0.15)][:3]
-                if not spots:
-                    raise MotionError(f"no free spot on the table to set {_named(obj)} aside")
-                held = fetch(m, nav, perception, gripper, obj, self.table, objects, token, **common)
-                aside.append((held.object, self._set_down(m, held, spots, objects, token, common)))
-                retreat(m, token)
-            m.set_scene(self.table, self.objects)
-            reach = Reach(m, nav, self.table, self._current(m), token, event=self.event)
-            return self._pass(m, vac, reach, region, token)
+            while True:
+                for obj in blockers:
+                    objects = self._current(m)
+                    spots = [p for p in free_spots(self.table, objects, obj, obj.position, count=400)
+                             if _clear_of(p, region, margin=0.15)][:3]
+                    if not spots:
+                        raise MotionError(f"no free spot on the table to set {_named(obj)} aside")
+                    held = fetch(m, nav, perception, gripper, obj, self.table, objects, token, **common)
+                    aside.append((held.object, self._set_down(m, held, spots, objects, token, common)))
+                    retreat(m, token)
+                m.set_scene(self.table, self.objects)
+                reach = Reach(m, nav, self.table, self._current(m), token, event=self.event)
+                try:
+                    return self._pass(m, vac, reach, region, token)
+                except MotionError as error:
+                    gone = {obj.id for obj, _ in aside}
+                    room = self.params.move_aside - len(aside)
+                    blockers = [o for o in in_the_way(error, self._current(m), self.params.move_aside)
+                                if o.id not in gone][:room]
+                    if not blockers:
+                        raise
+                    self.event(f"debris {region.id}: {', '.join(_named(o) for o in blockers)} in the way too; "
+                               f"setting {'it' if len(blockers) == 1 else 'them'} aside")
         finally:
             for obj, spot in reversed(aside):
                 objects = self._current(m)

@@ -7,11 +7,10 @@ doc: >
   `near_part` of the top's depth (the far part lies at a grazing angle,
   where its rim is taken for dirt); the other side's looks cover the rest.
   A vacuum pass moves the base, so each look starts from the side again.
-  The known objects are back in their places by now: none is set aside to
-  reach a spill, since a put-back can fail, and vacuum_regions then leaves
-  the object where it set it aside (seed 3's vase, 16 cm off, after a
-  view's vacuuming in the second round); such a spill is left to the next
-  round's views, whose vacuuming comes before the objects go back.
+  The known objects are back in their places by now, and a spill beside
+  one is often out of the arm's way only with the object set aside and put
+  back (`move_aside`; the put-back is where the look saw it, so the errors
+  of grasp and put cancel).
 
 params:
   table: {type: str, default: table}
@@ -24,6 +23,7 @@ params:
   near_edge: {type: float, default: 0.02, doc: "metres in from the near edge a look leaves out (its rim and side face)"}
   standoff: {type: float, default: 0.25, doc: "metres from the base's front to the table edge"}
   max_table_offset: {type: float, default: 0.05}
+  move_aside: {type: int, default: 2, doc: "objects in the arm's way set aside (and put back) to reach a spill; 0: never"}
 
 blackboard:
   robot_pose: Pose2D
@@ -67,4 +67,4 @@ root:
                     - check: {condition: "len(debris) == 0", name: no_debris}
                     - retry:
                         attempts: 2
-                        child: {vacuum_regions: {table: $table_seen, objects: $present, move_aside: 0}}
+                        child: {vacuum_regions: {table: $table_seen, objects: $present, move_aside: "${move_aside}"}}

@@ -11,6 +11,7 @@ from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
+import yaml
 from py_trees.common import Status
 
 from executive.registry import SkillRegistry
@@ -23,7 +24,8 @@ from tree_mocks import (DETECT_DEBRIS, DETECT_OBJECTS, DISCARD, DOCKED, LOCALISE
                         SIDE_DRIVE, SIDE_STOW, SWEEP_DEBRIS, SWEEP_DRIVE, SWEEP_VACUUM, TABLE, VACUUM, VERIFY,
                         VIEWPOINT, Scene, computed, detected, known, load, rubbish, unsure)
 
-CLEAN_TABLE = Path(__file__).resolve().parents[2] / "trees" / "clean_table.yaml"
+TREES = Path(__file__).resolve().parents[2] / "trees"
+CLEAN_TABLE = TREES / "clean_table.yaml"
 HEADS = [[0.0, 0.4], [0.35, 0.5], [-0.35, 0.5]]
 MATERIAL = "**/material/recognize_material"            # from the view's observation
 HEAD_LOOK = "**/look_at_it/recognize_material"         # with the head turned at the object
@@ -169,7 +171,9 @@ def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the
                for look in looks for params in look.params)
     (swept,) = run.mock(SWEEP_VACUUM["+y"]).inputs
     assert swept["debris"] == [behind] and swept["table"] is TABLE
-    assert run.mock(SWEEP_VACUUM["+y"]).params[0]["move_aside"] == 0   # the objects are back: none moves
+    # a spill beside an object put back is reached with that object set aside (and back)
+    assert run.mock(SWEEP_VACUUM["+y"]).params[0]["move_aside"] == "${move_aside}"
+    assert yaml.safe_load((TREES / "debris_from_side.yaml").read_text())["params"]["move_aside"]["default"] == 2
     assert run.mock(SWEEP_VACUUM["-y"]).starts == 0
     assert first(run, RESTORE) < first(run, SWEEP_VACUUM["+y"]) < first(run, VERIFY)
 
