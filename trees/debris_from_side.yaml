@@ -9,8 +9,8 @@ doc: >
   A vacuum pass moves the base, so each look starts from the side again.
   The known objects are back in their places by now, and a spill beside
   one is often out of the arm's way only with the object set aside and put
-  back (`move_aside`; the put-back is where the look saw it, so the errors
-  of grasp and put cancel).
+  back (`move_aside`; the put-back aims where the look that guided the
+  grasp saw it, so that look's error cancels).
 
 params:
   table: {type: str, default: table}
