@@ -7,10 +7,12 @@ doc: >
   `near_part` of the top's depth (the far part lies at a grazing angle,
   where its rim is taken for dirt); the other side's looks cover the rest.
   A vacuum pass moves the base, so each look starts from the side again.
-  The known objects are back in their places by now, and a spill beside
-  one is often out of the arm's way only with the object set aside and put
-  back (`move_aside`; the put-back aims where the look that guided the
-  grasp saw it, so that look's error cancels).
+  The known objects are back in their places by now: none is set aside to
+  reach a spill by default (`move_aside` 0). Grasping one from a side look
+  now and then closes on nothing and leaves it knocked out of place, and
+  after the last round's sweep nothing puts it back (with 2, seeds 7, 10
+  and 11 of the benchmark's first 18 failed so); such a spill is left to
+  the next round's views, whose vacuuming comes before the objects go back.
 
 params:
   table: {type: str, default: table}
@@ -23,7 +25,7 @@ params:
   near_edge: {type: float, default: 0.02, doc: "metres in from the near edge a look leaves out (its rim and side face)"}
   standoff: {type: float, default: 0.25, doc: "metres from the base's front to the table edge"}
   max_table_offset: {type: float, default: 0.05}
-  move_aside: {type: int, default: 2, doc: "objects in the arm's way set aside (and put back) to reach a spill; 0: never"}
+  move_aside: {type: int, default: 0, doc: "objects in the arm's way set aside (and put back) to reach a spill, at most"}
 
 blackboard:
   robot_pose: Pose2D

@@ -171,9 +171,9 @@ def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the
                for look in looks for params in look.params)
     (swept,) = run.mock(SWEEP_VACUUM["+y"]).inputs
     assert swept["debris"] == [behind] and swept["table"] is TABLE
-    # a spill beside an object put back is reached with that object set aside (and back)
+    # the objects are back: by default none is set aside (nothing would put a knocked one back)
     assert run.mock(SWEEP_VACUUM["+y"]).params[0]["move_aside"] == "${move_aside}"
-    assert yaml.safe_load((TREES / "debris_from_side.yaml").read_text())["params"]["move_aside"]["default"] == 2
+    assert yaml.safe_load((TREES / "debris_from_side.yaml").read_text())["params"]["move_aside"]["default"] == 0
     assert run.mock(SWEEP_VACUUM["-y"]).starts == 0
     assert first(run, RESTORE) < first(run, SWEEP_VACUUM["+y"]) < first(run, VERIFY)
 
