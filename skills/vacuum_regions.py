@@ -128,9 +128,8 @@ class VacuumRegions(WorkerSkill):
                     return self._pass(m, vac, reach, region, token)
                 except MotionError as error:
                     gone = {obj.id for obj, _ in aside}
-                    room = self.params.move_aside - len(aside)
-                    blockers = [o for o in in_the_way(error, self._current(m), self.params.move_aside)
-                                if o.id not in gone][:room]
+                    blockers = in_the_way(error, [o for o in self._current(m) if o.id not in gone],
+                                          self.params.move_aside - len(aside))
                     if not blockers:
                         raise
                     self.event(f"debris {region.id}: {', '.join(_named(o) for o in blockers)} in the way too; "
