@@ -647,14 +647,14 @@ class Perception:
         """
         if not (extent and polygons):
             return []
-        height = float(first.pose[2, 3])
-        near_top = Constraint(offset_range=(height - 0.05, height + 0.05))
+        height, band = float(first.pose[2, 3]), 0.05
+        near_top = Constraint(offset_range=(height - band, height + band))
         seen = np.concatenate(polygons)[:, 1]
         out = []
         for obs in extent:
             cloud = self.frame(obs).cloud
             with np.errstate(invalid="ignore"):
-                near = cloud.valid & (np.abs(cloud.world[..., 2] - height) < 0.05)
+                near = cloud.valid & (np.abs(cloud.world[..., 2] - height) < band)
             t = detect_table(dataclasses.replace(cloud, valid=near), self.settings.method, near_top,
                              reference=first.pose)
             if t is not None:
