@@ -21,10 +21,12 @@ params:
   material_confidence: {type: float, default: 0.7, doc: "bin decisions less sure than this are looked at again (0.5-1)"}
   max_table_offset: {type: float, default: 0.05, doc: "metres the table may seem off its memorised place before re-localising"}
   grasp_attempts: {type: int, default: 3, doc: "tries at each pick (a slip is retried)"}
+  sweep_move_aside: {type: int, default: 2, doc: "objects the sweep may set aside to reach a spill, in a round that another may follow (none in the last)"}
 
 blackboard:
   robot_pose: Pose2D
   round: {type: int, default: 0, doc: the round under way}
+  move_aside: {type: int, default: 0, doc: "objects this round's sweep may set aside"}
   views: {type: "list[list[float]]", default: [], doc: "the head poses still to look from"}
   view: {type: "list[float]", doc: "the head pose (pan, tilt) of the view being tidied"}
   observation: Observation
@@ -73,10 +75,13 @@ root:
                               grasp_attempts: ${grasp_attempts}
                             remap: {view: $view, robot_pose: $robot_pose}
                     # What the views miss (behind the objects, the far end's specks) from beside the table.
+                    # A grasp from a side look may knock an object out of place: only a round that
+                    # another may follow sets objects aside, so the next round's views put it back.
+                    - set: {key: move_aside, expr: "${sweep_move_aside} if round < ${max_rounds} else 0"}
                     - subtree:
                         tree: sweep_debris
                         params: {table: "${table}", max_table_offset: "${max_table_offset}"}
-                        remap: {robot_pose: $robot_pose}
+                        remap: {robot_pose: $robot_pose, move_aside: $move_aside}
                     - subtree:
                         tree: verify_table
                         params: {table: "${table}", views: "${views}"}

@@ -7,12 +7,12 @@ doc: >
   `near_part` of the top's depth (the far part lies at a grazing angle,
   where its rim is taken for dirt); the other side's looks cover the rest.
   A vacuum pass moves the base, so each look starts from the side again.
-  The known objects are back in their places by now: none is set aside to
-  reach a spill by default (`move_aside` 0). Grasping one from a side look
-  now and then closes on nothing and leaves it knocked out of place, and
-  after the last round's sweep nothing puts it back (with 2, seeds 7, 10
-  and 11 of the benchmark's first 18 failed so); such a spill is left to
-  the next round's views, whose vacuuming comes before the objects go back.
+  The known objects are back in their places by now; up to `move_aside` of
+  them are set aside (and put back) to reach a spill. Grasping one from a
+  side look now and then closes on nothing and leaves it knocked out of
+  place, which only a later round puts back: clean_table gives 0 in its
+  last round (with 2 in every round, seeds 7, 10 and 11 of the benchmark's
+  first 18 failed so).
 
 params:
   table: {type: str, default: table}
@@ -25,10 +25,10 @@ params:
   near_edge: {type: float, default: 0.02, doc: "metres in from the near edge a look leaves out (its rim and side face)"}
   standoff: {type: float, default: 0.25, doc: "metres from the base's front to the table edge"}
   max_table_offset: {type: float, default: 0.05}
-  move_aside: {type: int, default: 0, doc: "objects in the arm's way set aside (and put back) to reach a spill, at most"}
 
 blackboard:
   robot_pose: Pose2D
+  move_aside: {type: int, default: 0, doc: "objects in the arm's way set aside (and put back) to reach a spill, at most"}
   heads: {type: "list[list[float]]", default: [], doc: "the head poses still to look with"}
   head: {type: "list[float]", doc: "the head pose (pan, tilt) of this look"}
   pan: float
@@ -69,4 +69,4 @@ root:
                     - check: {condition: "len(debris) == 0", name: no_debris}
                     - retry:
                         attempts: 2
-                        child: {vacuum_regions: {table: $table_seen, objects: $present, move_aside: "${move_aside}"}}
+                        child: {vacuum_regions: {table: $table_seen, objects: $present, move_aside: $move_aside}}

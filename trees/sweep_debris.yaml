@@ -15,6 +15,7 @@ params:
 
 blackboard:
   robot_pose: Pose2D
+  move_aside: {type: int, default: 0, doc: "objects in the arm's way a side may set aside (and put back) to reach a spill"}
 
 root:
   sequence:
@@ -24,11 +25,11 @@ root:
           subtree:
             tree: debris_from_side
             params: {table: "${table}", toward: [0.0, 5.0], max_table_offset: "${max_table_offset}"}
-            remap: {robot_pose: $robot_pose}
+            remap: {robot_pose: $robot_pose, move_aside: $move_aside}
     - force_success:
         name: side_minus_y
         child:
           subtree:
             tree: debris_from_side
             params: {table: "${table}", toward: [0.0, -5.0], max_table_offset: "${max_table_offset}"}
-            remap: {robot_pose: $robot_pose}
+            remap: {robot_pose: $robot_pose, move_aside: $move_aside}

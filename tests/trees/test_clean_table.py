@@ -11,7 +11,6 @@ from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
-import yaml
 from py_trees.common import Status
 
 from executive.registry import SkillRegistry
@@ -171,11 +170,29 @@ def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the
                for look in looks for params in look.params)
     (swept,) = run.mock(SWEEP_VACUUM["+y"]).inputs
     assert swept["debris"] == [behind] and swept["table"] is TABLE
-    # the objects are back: by default none is set aside (nothing would put a knocked one back)
-    assert run.mock(SWEEP_VACUUM["+y"]).params[0]["move_aside"] == "${move_aside}"
-    assert yaml.safe_load((TREES / "debris_from_side.yaml").read_text())["params"]["move_aside"]["default"] == 0
     assert run.mock(SWEEP_VACUUM["-y"]).starts == 0
     assert first(run, RESTORE) < first(run, SWEEP_VACUUM["+y"]) < first(run, VERIFY)
+
+
+def test_the_sweep_sets_objects_aside_only_in_a_round_that_another_may_follow(run_tree):
+    """A grasp from a side look may knock an object out of place, which only a later round's views
+    put back: the sweep may set objects aside (sweep_move_aside) in every round but the last."""
+    spill = DebrisRegion("debris9", (0.1, 0.25, 0.16, 0.31), 0.003)
+    for max_rounds, sweep_move_aside, expected in ((2, None, [2, 0]), (3, 1, [1, 1, 0])):
+        scene = Scene([[cup()]], HEADS[:1], hidden={"+y": [spill]})
+        given = []
+
+        def vacuum(call):                         # the spill stays: every round ends not tidy
+            given.append(call.blackboard["move_aside"])
+            return "failure"
+
+        params = {"max_rounds": max_rounds}
+        if sweep_move_aside is not None:
+            params["sweep_move_aside"] = sweep_move_aside
+        run = clean(run_tree, scene, mocks={SWEEP_VACUUM["+y"]: vacuum}, **params)
+        assert run.status is Status.FAILURE and run.mock(VERIFY).starts == max_rounds
+        assert given == [n for n in expected for _ in range(3 * 2)]   # 3 looks a round, 2 tries a look
+        assert run.mock(SWEEP_VACUUM["+y"]).params[0]["move_aside"] == "$move_aside"
 
 
 def test_a_side_the_robot_cannot_reach_leaves_the_sweep_to_the_other_side(run_tree):
