@@ -7,14 +7,16 @@ cleaning it compares what it sees with that layout (:func:`compare`):
 - a known object is **in place** when its position is within
   ``position_tolerance`` and its yaw within ``yaw_tolerance`` of the
   memorised pose, else **out of place** (with both errors);
-- a memorised object not seen is **missing**; a known object seen but not
-  in the layout (or seen twice) is **extra**;
+- a memorised object not seen is **missing**, unless no view shows its
+  place (``hidden``: behind another object from every view), where it is
+  taken to stand; a known object seen but not in the layout (or seen
+  twice) is **extra**;
 - unknown objects still on the table are **rubbish** left;
 - debris regions still detected add up to the **debris area**.
 
-The **tidy score** is ``in_place / (layout objects + extra + rubbish +
+The **tidy score** is ``(in_place + hidden) / (layout objects + extra + rubbish +
 debris regions)``: 1 for a tidy table, and every defect costs as much as
-one misplaced object. ``tidy`` is the strict verdict: everything in place,
+one misplaced object. ``tidy`` is the strict verdict: everything in place (or hidden),
 no extra object, no rubbish and less debris than ``debris_tolerance``.
 
 Surprise: yaw is compared modulo the object's symmetry (``yaw_period``):
@@ -24,6 +26,7 @@ angle, so a can is never out of place for its yaw.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -88,6 +91,7 @@ class TidyReport:
     debris_regions: int
     score: float                # 0..1
     tidy: bool
+    hidden: list[str] = field(default_factory=list)   # not seen, its place seen by no view
 
 
 def yaw_error(a: float, b: float, period: float) -> float:
@@ -100,8 +104,9 @@ def yaw_error(a: float, b: float, period: float) -> float:
 
 def compare(layout: Layout, seen: list[Seen], debris_areas: list[float] = (), *,
             position_tolerance: float = 0.03, yaw_tolerance: float = np.radians(15.0),
-            debris_tolerance: float = 5e-4) -> TidyReport:
-    """Compare the objects and debris seen now with the memorised ``layout``."""
+            debris_tolerance: float = 5e-4, hidden: Collection[str] = ()) -> TidyReport:
+    """Compare the objects and debris seen now with the memorised ``layout``; ``hidden`` names the
+    memorised objects whose places no view shows (those not seen are taken to stand there)."""
     by_name: dict[str, list[Seen]] = {}
     rubbish = []
     for s in seen:
@@ -109,11 +114,11 @@ def compare(layout: Layout, seen: list[Seen], debris_areas: list[float] = (), *,
             rubbish.append(s)
         else:
             by_name.setdefault(s.name, []).append(s)
-    in_place, out, missing, extra = [], [], [], []
+    in_place, out, missing, extra, unseen = [], [], [], [], []
     for p in layout.placements:
         candidates = by_name.pop(p.name, [])
         if not candidates:
-            missing.append(p.name)
+            (unseen if p.name in hidden else missing).append(p.name)
             continue
         dist = [np.hypot(c.x - p.x, c.y - p.y) for c in candidates]
         best = int(np.argmin(dist))
@@ -128,8 +133,8 @@ def compare(layout: Layout, seen: list[Seen], debris_areas: list[float] = (), *,
         extra.extend(rest)
     area = float(sum(debris_areas))
     items = len(layout.placements) + len(extra) + len(rubbish) + len(list(debris_areas))
-    score = len(in_place) / items if items else 1.0
-    tidy = (len(in_place) == len(layout.placements) and not extra and not rubbish
+    score = (len(in_place) + len(unseen)) / items if items else 1.0
+    tidy = (len(in_place) + len(unseen) == len(layout.placements) and not extra and not rubbish
             and area <= debris_tolerance)
     return TidyReport(in_place, out, missing, extra, rubbish, area, len(list(debris_areas)),
-                      float(score), bool(tidy))
+                      float(score), bool(tidy), unseen)

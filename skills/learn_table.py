@@ -26,7 +26,10 @@ class LearnTable(Skill):
     reach the far end of a long or dark top, and a memorised rectangle
     that stops short of it makes clean_table take that end, seen from
     beside the table, for a robot not where it thinks. Empty: the
-    observations' tops alone.
+    observations' tops alone. ``across`` holds views that count for the
+    objects only: from beside the table, objects that stand behind others
+    in every view from its end (which learning would miss, and the clean
+    would throw away as rubbish once the mess has moved them).
     """
 
     class Params(Skill.Params):
@@ -37,16 +40,16 @@ class LearnTable(Skill):
         replace: bool = True
         """Replace objects already learned under these names (False: fail instead)."""
 
-    inputs = {"observations": list[Observation], "extent": list[Observation]}
+    inputs = {"observations": list[Observation], "extent": list[Observation], "across": list[Observation]}
     services = ("perception",)
 
     def start(self) -> None:
-        observations, extent = list(self.read("observations")), list(self.read("extent"))
+        observations, extent, across = (list(self.read(key)) for key in ("observations", "extent", "across"))
         perception = self.service("perception")
         p = self.params
 
         def work(token):
-            learned = perception.learn_table(observations, p.table, p.names, p.replace, extent)
+            learned = perception.learn_table(observations, p.table, p.names, p.replace, extent, across)
             self.attach("learned.png", perception.annotate(learned.first, learned.shown,
                                                            title=f"learned {p.table}"))
             return learned

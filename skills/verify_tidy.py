@@ -15,7 +15,9 @@ class VerifyTidy(Skill):
     combined, so a place one view misses or misjudges is judged by the
     others), then: every learned object within 3 cm and 15 degrees of its
     place (yaw modulo its symmetry), no rubbish, no extra known object,
-    less debris than 5 cm^2.
+    less debris than 5 cm^2. A learned object no view sees, whose place no
+    view shows either (behind another object from every view), is taken to
+    stand there, and the record says so.
     ``verdict`` (with the tidy score, 0-1) is written either way and an
     annotated image attached to the run record; when the table is not tidy
     the skill fails saying what differs, and the tree goes round again.
@@ -49,8 +51,12 @@ class VerifyTidy(Skill):
         except PerceptionError as exc:
             return self.fail(str(exc))
         self.write("verdict", verdict)
+        if verdict.hidden:
+            self.event(f"not seen, but no view shows where {'it stands' if len(verdict.hidden) == 1 else 'they stand'}"
+                       f" (behind another object): {', '.join(verdict.hidden)} taken as in place")
         self.event(f"tidy score {verdict.score:.2f}", tidy=verdict.tidy, out_of_place=verdict.out_of_place,
-                   missing=verdict.missing, rubbish=verdict.rubbish, debris_area=verdict.debris_area)
+                   missing=verdict.missing, rubbish=verdict.rubbish, debris_area=verdict.debris_area,
+                   hidden=verdict.hidden)
         if verdict.tidy:
             return Status.SUCCESS
         problems = []

@@ -35,6 +35,10 @@ params:
     type: "list[list[float]]"
     default: [[0.7, 0.45], [-0.7, 0.45]]
     doc: "head poses (pan, tilt; rad) that see the table's two ends from beside its middle"
+  side_views:
+    type: "list[list[float]]"
+    default: [[0.4, 0.45], [0.0, 0.5], [-0.4, 0.45]]
+    doc: "head poses (pan, tilt; rad) that see the objects from beside the table, as the views from its end cannot all"
   names:
     type: "list[str] | None"
     default: null
@@ -45,6 +49,7 @@ blackboard:
   observation: Observation
   observations: {type: "list[Observation]", default: [], doc: the views learning is made from}
   extent: {type: "list[Observation]", default: [], doc: "views of the table's ends, for its extent only"}
+  across: {type: "list[Observation]", default: [], doc: "views from beside the table, for its objects only"}
   verdict: TidyVerdict
 
 root:
@@ -80,6 +85,10 @@ root:
     # are near: look at each, and learn the table again with them for its extent.
     - navigate_to: {goal: table, table: "${table}", toward: [0.0, 5.0], standoff: 0.25, name: step_beside}
     - observe: {name: observe_ends, heads: "${end_views}", observations: $extent}
+    # From beside the table the objects are seen across it, too: one that stands behind
+    # another in every view from its end is in front from here (seeds 13, 31 and 47 of the
+    # cleaning benchmark had one or two hidden so, never learned, thrown away once moved).
+    - observe: {name: observe_beside, heads: "${side_views}", observations: $across}
     - learn_table: {name: memorise_extent, table: "${table}", names: "${names}"}
 
     # Bins: the operator's measurements in the table frame, snapped onto the bins the laser sees.

@@ -503,7 +503,9 @@ class Perception:
         see more than one: each is detected, recognised and searched for
         debris, and the sightings are combined. A known object is in place
         if some view sees it in place (a view where it merges with a
-        neighbour misplaces it), missing if no view recognises it. An unknown
+        neighbour misplaces it), missing if no view recognises it, unless no
+        view shows its place (hidden behind another object from every view:
+        it is taken to stand there, and named in ``hidden``). An unknown
         object counts as rubbish unless another view recognises a known
         object there. A debris region counts if at least half of the views
         whose visible top holds it see it too. Returns the verdict and the
@@ -517,13 +519,13 @@ class Perception:
                 if table is None:
                     continue
                 objects = self.recognize(obs, self.detect_objects(obs, table), name)
-                views.append((table, objects, self.debris(obs, table, objects)))
+                views.append((table, objects, self.debris(obs, table, objects), obs))
             if not views:
                 raise PerceptionError(f"table {name!r} is in none of the {len(observations)} observation(s): "
                                       f"look at it (look_at) and observe again")
             s = self.settings
             known: dict[str, SceneObject] = {}
-            for _, objects, _ in views:
+            for _, objects, _, _ in views:
                 for o in objects:
                     if o.label is None:
                         continue
@@ -537,20 +539,28 @@ class Perception:
                 for p in layout.placements])
             seen = [Seen(o.label, o.position[0], o.position[1], o.yaw) for o in known.values()]
             seen += [Seen(None, x, y) for x, y in rubbish]
+            heights = {r.name: r.meta.get("height") or 0.0 for r in self.db.objects()}
+            hidden = [p.name for p in layout.placements if p.name not in known
+                      and not any(_bare(obs, table.pose, [o.detail.tof_mask for o in objects], (p.x, p.y),
+                                        above=heights.get(p.name, 0.0) / 2) for table, objects, _, obs in views)]
             report = compare(layout, seen, _debris_areas(views), position_tolerance=s.position_tolerance,
-                             yaw_tolerance=s.yaw_tolerance, debris_tolerance=s.debris_tolerance)
+                             yaw_tolerance=s.yaw_tolerance, debris_tolerance=s.debris_tolerance, hidden=hidden)
             return verdict(report), views[0][1], views[0][2]
 
     # -- learning ---------------------------------------------------------------------
 
     def learn_table(self, observations: Sequence[Observation], name: str, names: Sequence[str] | None = None,
-                    replace: bool = True, extent: Sequence[Observation] = ()) -> "LearnedTable":
+                    replace: bool = True, extent: Sequence[Observation] = (),
+                    across: Sequence[Observation] = ()) -> "LearnedTable":
         """Memorise table ``name`` from observations of it while tidy (see the module docs).
 
         ``extent`` are further observations that count for the table's
         extent (and so its frame) only, not for its objects or its
         appearance: views from beside a long or dark table, whose far end
-        the TOF camera does not reach from its near end.
+        the TOF camera does not reach from its near end. ``across`` count
+        for the objects only: views from beside the table show objects
+        that stand behind others in every view from its end (and their
+        far side's grazing rim would widen the top).
 
         ``names`` names the objects left to right as the first observation
         shows them (all of them, or an error says how many there are);
@@ -582,7 +592,7 @@ class Perception:
             polygons += self._ends(extent, first, polygons)
             pose, size = union_frame(first.pose, polygons)
             tables, clusters = [], []
-            for obs in views:
+            for obs in [*views, *across]:
                 frame = self.frame(obs)
                 t = detect_table(frame.cloud, self.settings.method, Constraint(), reference=pose)
                 if t is None:      # seen with the first frame as reference: rarely lost now, but possible
@@ -621,6 +631,8 @@ class Perception:
                                              len(features)))
             samples = []
             for obs, t, found in tables:
+                if any(obs is o for o in across):
+                    continue
                 f = obs.detail
                 samples.append(TableModel.frame_features(f.cloud, t, f.registration, f.color, f.nir,
                                                          f.integration_time, found, self.settings.table_model).values)
@@ -735,19 +747,30 @@ def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tu
 
 
 def _bare(observation: Observation, table_pose: np.ndarray, masks: Sequence[np.ndarray], xy: tuple[float, float],
-          margin: int = 8) -> bool:
+          above: float = 0.0, margin: int = 8, depth_tolerance: float = 0.03) -> bool:
     """Does the observation show the table-frame point ``xy`` bare: inside the TOF image (objects are
-    found in its cloud; the colour camera sees wider), clear of its border, and under none of the
-    view's object ``masks`` (none of them stands there, or hides it)?"""
+    found in its cloud; the colour camera sees wider), clear of its border, under none of the view's
+    object ``masks``, and does the TOF's ray through the point ``above`` the top there reach the top
+    behind it? A return nearer is something standing there or in front of it, and none at all is
+    not seen (a dark top's far end gives none: seed 16's cans, 1.1 m off on walnut, were taken for
+    phantoms so). From a distant, low view a can's foot and the top around it are at one depth:
+    the ray through its middle tells them apart."""
     frame = observation.detail
-    local = np.linalg.inv(frame.tof_pose) @ (table_pose @ np.array([xy[0], xy[1], 0.0, 1.0]))
+    point = table_pose @ np.array([xy[0], xy[1], above, 1.0])
+    local = np.linalg.inv(frame.tof_pose) @ point
     if local[2] <= 0:
         return False
     k = frame.tof_intrinsics
     u, v = int(k.fx * local[0] / local[2] + k.cx), int(k.fy * local[1] / local[2] + k.cy)
     if not (margin <= u < k.width - margin and margin <= v < k.height - margin):
         return False
-    return not any(m[v, u] for m in masks)
+    if any(m[v, u] for m in masks):
+        return False
+    origin = np.linalg.inv(table_pose) @ frame.tof_pose[:, 3]         # the camera in the table frame
+    if origin[2] <= above:
+        return False
+    top = local[2] * origin[2] / (origin[2] - above)        # the ray's depth where it meets the top plane
+    return bool(frame.depth[v, u] >= top - depth_tolerance)       # NaN (no return): not seen
 
 
 def _phantom(cluster: _Cluster, tables: Sequence[tuple[Observation, Table, list[TableObject]]],
@@ -759,7 +782,7 @@ def _phantom(cluster: _Cluster, tables: Sequence[tuple[Observation, Table, list[
     seen_in = {k for k, _ in cluster.members}
     if len(seen_in) > 1:
         return False
-    bare = sum(_bare(obs, t.pose, [o.tof_mask for o in found], cluster.position)
+    bare = sum(_bare(obs, t.pose, [o.tof_mask for o in found], cluster.position, above=cluster.height / 2)
                for k, (obs, t, found) in enumerate(tables) if k not in seen_in)
     return bare >= bare_views
 
@@ -885,7 +908,7 @@ def _rubbish(views, within: float) -> list[tuple[float, float]]:
     view is that object, split or merged differently in this view.
     """
     places: list[list[tuple[float, float]]] = []
-    for _, objects, _ in views:
+    for _, objects, _, _ in views:
         for o in objects:
             if o.label is not None:
                 continue
@@ -894,7 +917,7 @@ def _rubbish(views, within: float) -> list[tuple[float, float]]:
                 places.append([o.position])
             else:
                 group.append(o.position)
-    knowns = [o.detail for _, objects, _ in views for o in objects if o.label is not None]
+    knowns = [o.detail for _, objects, _, _ in views for o in objects if o.label is not None]
     out = []
     for group in places:
         xy = tuple(float(v) for v in np.mean(group, axis=0))
@@ -906,7 +929,7 @@ def _rubbish(views, within: float) -> list[tuple[float, float]]:
 def _debris_areas(views) -> list[float]:
     """Debris regions seen by at least half of the views whose visible top holds them (their median areas)."""
     regions: list[list[DebrisRegion]] = []
-    for _, _, debris in views:
+    for _, _, debris, _ in views:
         for d in debris:
             group = next((g for g in regions if any(_overlap(d.box, e.box) for e in g)), None)
             if group is None:
@@ -917,7 +940,7 @@ def _debris_areas(views) -> list[float]:
     for group in regions:
         box = group[0].box
         centre = np.array([[(box[0] + box[2]) / 2, (box[1] + box[3]) / 2]])
-        covering = sum(bool(table.detail.contains(centre)[0]) for table, _, _ in views)
+        covering = sum(bool(table.detail.contains(centre)[0]) for table, _, _, _ in views)
         if 2 * len(group) >= max(1, covering):
             out.append(float(np.median([d.area for d in group])))
     return out
@@ -929,7 +952,7 @@ def _overlap(a, b) -> bool:
 
 def verdict(report: TidyReport) -> TidyVerdict:
     return TidyVerdict(report.tidy, report.score, [m.name for m in report.out_of_place], list(report.missing),
-                       len(report.rubbish), report.debris_area, detail=report)
+                       len(report.rubbish), report.debris_area, list(report.hidden), detail=report)
 
 
 def table_offset(table: Table, memorised: MemorisedTable) -> float:

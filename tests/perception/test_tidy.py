@@ -30,6 +30,17 @@ def test_each_defect_is_reported():
     assert r.score == pytest.approx(1 / 8) and not r.tidy
 
 
+def test_an_object_not_seen_counts_as_in_place_only_if_no_view_shows_its_place():
+    seen = [Seen("mug", 0.0, 0.0, 0.0), Seen("box", -0.2, 0.2, 0.5)]       # the can: not seen
+    hidden = compare(LAYOUT, seen, hidden={"can"})
+    assert hidden.tidy and hidden.hidden == ["can"] and hidden.missing == [] and hidden.score == 1.0
+    shown = compare(LAYOUT, seen, hidden={"box"})                        # the box is seen: no matter
+    assert not shown.tidy and shown.missing == ["can"] and shown.hidden == [] and shown.score == pytest.approx(2 / 3)
+    # seen elsewhere, it is out of place, hidden place or not
+    moved = compare(LAYOUT, seen + [Seen("can", 0.5, 0.3)], hidden={"can"})
+    assert not moved.tidy and [m.name for m in moved.out_of_place] == ["can"]
+
+
 def test_tolerances_decide():
     seen = [Seen("mug", 0.025, 0.0), Seen("can", 0.3, 0.1), Seen("box", -0.2, 0.2, 0.5)]
     assert compare(LAYOUT, seen).tidy

@@ -13,11 +13,13 @@ from tree_mocks import DOCKED, SIDE, START, VIEWPOINT, load, observers, unsure
 LEARN_TABLE = Path(__file__).resolve().parents[2] / "trees" / "learn_table.yaml"
 VIEWS = [[0.0, 0.3], [0.3, 0.5]]
 ENDS = [[0.6, 0.4], [-0.6, 0.4]]
-PARAMS = {"table": "kitchen", "views": VIEWS, "end_views": ENDS, "names": ["cup", "plate"], "burnable": [-1.0, 0.9],
-          "unburnable": [-1.1, -0.8], "bin_snap": 0.2}
+ACROSS = [[0.3, 0.45], [-0.3, 0.45]]
+PARAMS = {"table": "kitchen", "views": VIEWS, "end_views": ENDS, "side_views": ACROSS, "names": ["cup", "plate"],
+          "burnable": [-1.0, 0.9], "unburnable": [-1.1, -0.8], "bin_snap": 0.2}
 VERIFY = "**/check_learned/verify_tidy"
 STEPS = ["stow_arm", "map_room", "observe_from_start", "first_look", "step_up", "observe_from_closer", "memorise",
-         "step_beside", "observe_ends", "memorise_extent", "teach_bins", "go_to_viewpoint/sequence/stow_arm", "go_to_viewpoint/sequence/navigate_to", "observe_again",
+         "step_beside", "observe_ends", "observe_beside", "memorise_extent", "teach_bins",
+         "go_to_viewpoint/sequence/stow_arm", "go_to_viewpoint/sequence/navigate_to", "observe_again",
          "check_learned/verify_tidy"]
 
 
@@ -59,7 +61,7 @@ def logs(run, level: str) -> list[str]:
 
 def test_the_steps_run_once_each_in_order(run_tree):
     """Stow, map the room, observe and learn, step up, observe and learn again, step beside the table and
-    learn its extent from its ends, teach the bins, verify."""
+    learn again with its ends (for its extent) and the objects across it, teach the bins, verify."""
     run, _ = learn(run_tree)
     assert run.status is Status.SUCCESS
     assert started(run) == STEPS
@@ -78,10 +80,12 @@ def test_each_step_gets_the_observations_and_parameters_it_needs(run_tree):
         return [(o.base, o.head) for o in inputs[port]]
 
     assert seen("**/first_look") == [(START, h) for h in heads]
-    assert seen("**/first_look", "extent") == seen("**/memorise", "extent") == []
+    for port in ("extent", "across"):
+        assert seen("**/first_look", port) == seen("**/memorise", port) == []
     assert seen("**/memorise") == [(START, h) for h in heads] + [(DOCKED, h) for h in heads]
-    assert seen("**/memorise_extent") == seen("**/memorise")            # the objects: from the same views
+    assert seen("**/memorise_extent") == seen("**/memorise")            # the table: from the same views
     assert seen("**/memorise_extent", "extent") == [(SIDE, tuple(h)) for h in ENDS]
+    assert seen("**/memorise_extent", "across") == [(SIDE, tuple(h)) for h in ACROSS]
     assert seen(VERIFY) == [(VIEWPOINT, h) for h in heads]
     step_beside = nodes["learn_table/sequence/step_beside"].params
     assert step_beside.table == "kitchen" and step_beside.toward == (0.0, 5.0)

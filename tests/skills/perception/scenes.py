@@ -112,6 +112,7 @@ blackboard:
   observation: Observation
   observations: {type: "list[Observation]", default: []}
   extent: {type: "list[Observation]", default: []}
+  across: {type: "list[Observation]", default: []}
   table: TableEstimate
   objects: "list[SceneObject]"
   object: SceneObject

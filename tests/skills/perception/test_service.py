@@ -199,15 +199,17 @@ def test_an_object_a_recent_view_surely_knew_keeps_its_name_when_seen_badly():
     assert p._recall([_seen("a", (0.1, 0.2))], 10.0 + p.settings.recall_window + 1.0, "t")[0].label is None
 
 
-def _looking_down(stamp: float):
+def _looking_down(stamp: float, depth: np.ndarray | None = None):
     """An observation whose TOF camera looks straight down at the table frame's origin from 1 m (table
-    frame = map frame): table point (x, y) is at TOF pixel (88 + 100 x, 72 - 100 y)."""
+    frame = map frame): table point (x, y) is at TOF pixel (88 + 100 x, 72 - 100 y); ``depth``: its
+    depth image (default: the bare top, 1 m everywhere)."""
     from types import SimpleNamespace
     pose = np.eye(4)
     pose[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]
     pose[2, 3] = 1.0
     k = SimpleNamespace(fx=100.0, fy=100.0, cx=88.0, cy=72.0, width=176, height=144)
-    return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(tof_pose=pose, tof_intrinsics=k))
+    depth = np.ones((144, 176), np.float32) if depth is None else depth
+    return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(tof_pose=pose, tof_intrinsics=k, depth=depth))
 
 
 def _in_view(id_, xy, label=None, confidence=0.0):
@@ -287,6 +289,30 @@ def test_an_object_seen_in_one_view_whose_place_others_show_bare_is_not_learned(
     assert _phantom(once, [view((0.1, 0.2)), view(), view()])           # two views show its place bare
     assert not _phantom(once, [view((0.1, 0.2)), view(), view((0.1, 0.2))])   # one, the other hides it
     assert not _phantom(_Cluster([(0, speck), (1, speck)]), [view((0.1, 0.2)), view((0.1, 0.2)), view()])
+
+
+def test_a_place_the_tof_gets_no_return_from_or_sees_something_in_front_of_is_not_shown_bare():
+    """Seed 16's far cans on a walnut top, seen whole from close once, were dropped as phantoms: the
+    views from the start project their places into the image, where the dark top gave no return."""
+    from types import SimpleNamespace
+
+    from skills.services.perception import _Cluster, _phantom
+
+    around = np.s_[72 - 20 - 5:72 - 20 + 6, 88 + 10 - 5:88 + 10 + 6]    # table point (0.1, 0.2) and above
+    no_return, in_front, beyond = (np.ones((144, 176), np.float32) for _ in range(3))
+    no_return[around] = np.nan
+    in_front[around] = 0.9                   # 10 cm above the top: something this view did not mask
+    beyond[around] = 1.01                    # the top itself, within the TOF's noise
+    seen = _in_view("o0", (0.1, 0.2)).detail
+    table = SimpleNamespace(pose=np.eye(4))
+    once = _Cluster([(0, SimpleNamespace(position=np.array([0.1, 0.2]), size=(0.07, 0.07, 0.12)))])
+
+    def views(*depths):
+        return [(_looking_down(0.0), table, [seen])] + [(_looking_down(0.0, d), table, []) for d in depths]
+
+    assert not _phantom(once, views(no_return, no_return))
+    assert not _phantom(once, views(in_front, None))     # one view shows the place bare, one does not
+    assert _phantom(once, views(beyond, None))
 
 
 def test_a_box_seen_round_from_one_view_keeps_the_heading_the_others_agree_on():

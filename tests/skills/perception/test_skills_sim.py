@@ -248,6 +248,63 @@ def test_the_ends_seen_from_beside_a_long_dark_table_give_its_length(tmp_path):
         services.close()
 
 
+def test_objects_hidden_from_the_tables_end_are_learned_from_beside_it_and_verify_where_none_is_seen(tmp_path):
+    """Seed 47: a red mug and a short red bottle stand behind a box in every view from the table's end.
+    Seen across the table from beside it, they are learned at their places; from the end views they
+    are not missing (their places are hidden too) until one of them is moved into view."""
+    from hardware.sim import generate
+
+    scene = tmp_path / "tidy.yaml"
+    scene.write_text(generate.tidy(47, graspable=True).to_yaml())     # the cleaning benchmark's seed 47
+    services = lockstep({"scene": str(scene), "knowledge": str(tmp_path / "site.db")})
+    try:
+        outcome, bb, entries = run(services, LEARN)
+        assert outcome.result == "success", failures(entries)
+        truth = {o["item"]: np.array(o["position"][:2]) for o in services.sim.truth()["objects"] if o["kind"] == "known"}
+
+        def learned() -> dict[str, str]:
+            """The truth item each memorised place is within 3 cm of (learned name -> item)."""
+            table, w = services.knowledge.table("table"), world_T_map(services)
+            out = {}
+            for p in services.knowledge.db.layout("table").placements:
+                xy = (w @ table.pose @ [p.x, p.y, 0.0, 1.0])[:2]
+                item = min(truth, key=lambda i: np.linalg.norm(truth[i] - xy))
+                if np.linalg.norm(truth[item] - xy) < 0.03:
+                    out[p.name] = item
+            return out
+
+        assert sorted(set(truth) - set(learned().values())) == ["red_bottle_short", "red_mug"]
+        start = services.sim.truth()["base_pose"]
+        drive_to(services, (2.0, 0.95, -math.pi / 2))                    # beside the table's middle, facing it
+        outcome, _, entries = run(services, """
+  sequence:
+    - observe: {heads: [[0.4, 0.45], [0.0, 0.5], [-0.4, 0.45]], observations: $across}
+    - learn_table: {table: table}
+""", blackboard={"observations": bb["observations"]})
+        assert outcome.result == "success", failures(entries)
+        names = learned()
+        assert sorted(names.values()) == sorted(truth) and len(services.knowledge.db.layout("table").placements) == 7
+        behind = sorted(n for n, item in names.items() if item in ("red_bottle_short", "red_mug"))
+
+        drive_to(services, start)
+        verify = """
+  sequence:
+    - observe: {heads: [[0.0, 0.4], [0.35, 0.5], [-0.35, 0.5]]}
+    - verify_tidy: {table: table}
+"""
+        outcome, bb, entries = run(services, verify)
+        # (a sliver of the bottle beside the box may show, unknown: only the places are checked here)
+        assert sorted(bb["verdict"].hidden) == behind and bb["verdict"].missing == []
+        assert bb["verdict"].out_of_place == []
+        mug = next(n for n in behind if names[n] == "red_mug")
+        services.sim.move("red_mug", at=(-0.25, -0.2), yaw=0.0)          # to the near end, in view
+        outcome, bb, entries = run(services, verify)
+        assert outcome.result == "failure"
+        assert mug in bb["verdict"].out_of_place and mug not in bb["verdict"].hidden
+    finally:
+        services.close()
+
+
 def test_learn_object_from_views_of_it_turned_by_hand(tmp_path):
     services = lockstep({"scene": "table", "knowledge": str(tmp_path / "site.db")})
     try:
