@@ -5,7 +5,7 @@ doc: >
   with the robot standing in front of it, facing it, about 0.5 m from its edge.
   Maps the room with the laser (the pose it stands in becomes the map frame),
   observes the tidy table from several head poses there and from closer, and
-  its two ends from beside it, learns it (its pose, size and height, the clean
+  its two ends and its objects from beside it, learns it (its pose, size and height, the clean
   top's colour/NIR GMM for debris, every object on it from all its views, and
   each object's place), stores where
   the bins stand, and checks that the table seen again from where clean_table
