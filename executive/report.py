@@ -343,6 +343,7 @@ def _score(run: Run, images: Images) -> str:
                f'<small>({"tidy" if tidy else "not tidy"})</small></p>')
     out.append(_kv([("out of place", ", ".join(map(str, v.get("out_of_place") or [])) or "none"),
                     ("missing", ", ".join(map(str, v.get("missing") or [])) or "none"),
+                    ("hidden (taken as in place)", ", ".join(map(str, v.get("hidden") or [])) or "none"),
                     ("rubbish left", str(v.get("rubbish", "?"))),
                     ("debris left", f"{_num(v.get('debris_area')) * 1e4:.0f} cm²"),
                     ("written by", f"{w.node} at {w.t:.2f} s")]))

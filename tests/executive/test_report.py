@@ -81,7 +81,7 @@ class Judge(Skill):
     def update(self) -> Status:
         self.attach("verdict.png", VERDICT)
         self.write("verdict", TidyVerdict(False, 0.75, out_of_place=["blue_box"], missing=["green_mug"], rubbish=2,
-                                          debris_area=0.0025))
+                                          debris_area=0.0025, hidden=["red_flask"]))
         return Status.SUCCESS
 
 
@@ -202,6 +202,7 @@ def test_the_tidy_score_comes_from_the_last_verdict(tmp_path):
     score = section(report(record(tmp_path)), "score")
     assert '<p class="score bad">0.75 <small>(not tidy)</small></p>' in score
     assert "blue_box" in score and "green_mug" in score and "0002-verify_tidy-verdict.png" in score
+    assert "red_flask" in score
 
 
 def test_a_run_without_a_verdict_says_so(tmp_path):

@@ -260,7 +260,8 @@ def test_objects_hidden_from_the_tables_end_are_learned_from_beside_it_and_verif
     try:
         outcome, bb, entries = run(services, LEARN)
         assert outcome.result == "success", failures(entries)
-        truth = {o["item"]: np.array(o["position"][:2]) for o in services.sim.truth()["objects"] if o["kind"] == "known"}
+        truth = {o["item"]: np.array(o["position"][:2])
+                 for o in services.sim.truth()["objects"] if o["kind"] == "known"}
 
         def learned() -> dict[str, str]:
             """The truth item each memorised place is within 3 cm of (learned name -> item)."""
