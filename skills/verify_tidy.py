@@ -16,8 +16,8 @@ class VerifyTidy(Skill):
     others), then: every learned object within 3 cm and 15 degrees of its
     place (yaw modulo its symmetry), no rubbish, no extra known object,
     less debris than 5 cm^2. A learned object no view sees, whose place no
-    view shows either (behind another object from every view), is taken to
-    stand there, and the record says so.
+    view shows bare while one sees something in front of it (it stands
+    behind another object), is taken to stand there, and the record says so.
     ``verdict`` (with the tidy score, 0-1) is written either way and an
     annotated image attached to the run record; when the table is not tidy
     the skill fails saying what differs, and the tree goes round again.

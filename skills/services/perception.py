@@ -504,8 +504,9 @@ class Perception:
         debris, and the sightings are combined. A known object is in place
         if some view sees it in place (a view where it merges with a
         neighbour misplaces it), missing if no view recognises it, unless no
-        view shows its place (hidden behind another object from every view:
-        it is taken to stand there, and named in ``hidden``). An unknown
+        view shows its place bare and some view sees something in front of it
+        (hidden behind another object: it is taken to stand there, and named
+        in ``hidden``; a place out of every view is no evidence). An unknown
         object counts as rubbish unless another view recognises a known
         object there. A debris region counts if at least half of the views
         whose visible top holds it see it too. Returns the verdict and the
@@ -540,9 +541,13 @@ class Perception:
             seen = [Seen(o.label, o.position[0], o.position[1], o.yaw) for o in known.values()]
             seen += [Seen(None, x, y) for x, y in rubbish]
             heights = {r.name: r.meta.get("height") or 0.0 for r in self.db.objects()}
-            hidden = [p.name for p in layout.placements if p.name not in known
-                      and not any(_bare(obs, table.pose, [o.detail.tof_mask for o in objects], (p.x, p.y),
-                                        above=heights.get(p.name, 0.0) / 2) for table, objects, _, obs in views)]
+            hidden = []
+            for p in layout.placements:
+                if p.name not in known:
+                    shown = {place_seen(obs, table.pose, [o.detail.tof_mask for o in objects], (p.x, p.y),
+                                        above=heights.get(p.name, 0.0) / 2) for table, objects, _, obs in views}
+                    if "covered" in shown and "bare" not in shown:
+                        hidden.append(p.name)
             report = compare(layout, seen, _debris_areas(views), position_tolerance=s.position_tolerance,
                              yaw_tolerance=s.yaw_tolerance, debris_tolerance=s.debris_tolerance, hidden=hidden)
             return verdict(report), views[0][1], views[0][2]
@@ -747,30 +752,42 @@ def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tu
 
 
 def _bare(observation: Observation, table_pose: np.ndarray, masks: Sequence[np.ndarray], xy: tuple[float, float],
-          above: float = 0.0, margin: int = 8, depth_tolerance: float = 0.03) -> bool:
-    """Does the observation show the table-frame point ``xy`` bare: inside the TOF image (objects are
-    found in its cloud; the colour camera sees wider), clear of its border, under none of the view's
-    object ``masks``, and does the TOF's ray through the point ``above`` the top there reach the top
-    behind it? A return nearer is something standing there or in front of it, and none at all is
-    not seen (a dark top's far end gives none: seed 16's cans, 1.1 m off on walnut, were taken for
-    phantoms so). From a distant, low view a can's foot and the top around it are at one depth:
-    the ray through its middle tells them apart."""
+          above: float = 0.0) -> bool:
+    """Does the observation show the table-frame point ``xy`` bare (:func:`place_seen`)?"""
+    return place_seen(observation, table_pose, masks, xy, above) == "bare"
+
+
+def place_seen(observation: Observation, table_pose: np.ndarray, masks: Sequence[np.ndarray],
+               xy: tuple[float, float], above: float = 0.0, margin: int = 8, depth_tolerance: float = 0.03) -> str:
+    """What the observation shows at the table-frame point ``xy``: ``"bare"`` top, ``"covered"`` (by one
+    of the view's object ``masks``, or a TOF return nearer than the top: something stands there or in
+    front of it), or ``"unseen"`` (outside the TOF image, which objects are found in, or at its
+    border, or no return at all).
+
+    The TOF's ray is the one through the point ``above`` the top: from a distant, low view a can's
+    foot and the top around it are at one depth, the ray through its middle tells them apart. A dark
+    top's far end returns nothing (seed 16's cans, 1.1 m off on walnut, were taken for phantoms when
+    a place there counted as bare).
+    """
     frame = observation.detail
     point = table_pose @ np.array([xy[0], xy[1], above, 1.0])
     local = np.linalg.inv(frame.tof_pose) @ point
     if local[2] <= 0:
-        return False
+        return "unseen"
     k = frame.tof_intrinsics
     u, v = int(k.fx * local[0] / local[2] + k.cx), int(k.fy * local[1] / local[2] + k.cy)
     if not (margin <= u < k.width - margin and margin <= v < k.height - margin):
-        return False
+        return "unseen"
     if any(m[v, u] for m in masks):
-        return False
+        return "covered"
     origin = np.linalg.inv(table_pose) @ frame.tof_pose[:, 3]         # the camera in the table frame
     if origin[2] <= above:
-        return False
+        return "unseen"
+    depth = frame.depth[v, u]
+    if not np.isfinite(depth):
+        return "unseen"
     top = local[2] * origin[2] / (origin[2] - above)        # the ray's depth where it meets the top plane
-    return bool(frame.depth[v, u] >= top - depth_tolerance)       # NaN (no return): not seen
+    return "bare" if depth >= top - depth_tolerance else "covered"
 
 
 def _phantom(cluster: _Cluster, tables: Sequence[tuple[Observation, Table, list[TableObject]]],

@@ -307,6 +307,13 @@ def test_a_place_the_tof_gets_no_return_from_or_sees_something_in_front_of_is_no
     table = SimpleNamespace(pose=np.eye(4))
     once = _Cluster([(0, SimpleNamespace(position=np.array([0.1, 0.2]), size=(0.07, 0.07, 0.12)))])
 
+    from skills.services.perception import place_seen
+    answers = [place_seen(_looking_down(0.0, d), np.eye(4), [], (0.1, 0.2), above=0.06)
+               for d in (no_return, in_front, beyond)]
+    assert answers == ["unseen", "covered", "bare"]
+    assert place_seen(_looking_down(0.0), np.eye(4), [], (0.9, 0.2)) == "unseen"        # out of the image
+    assert place_seen(_looking_down(0.0), np.eye(4), [seen.tof_mask], (0.1, 0.2)) == "covered"
+
     def views(*depths):
         return [(_looking_down(0.0), table, [seen])] + [(_looking_down(0.0, d), table, []) for d in depths]
 
