@@ -50,6 +50,7 @@ blackboard:
   observations: {type: "list[Observation]", default: [], doc: the views learning is made from}
   extent: {type: "list[Observation]", default: [], doc: "views of the table's ends, for its extent only"}
   across: {type: "list[Observation]", default: [], doc: "views from beside the table, for its objects only"}
+  moved: {type: bool, default: false, doc: "the step to a closer view was made (a learning after it must succeed)"}
   verdict: TidyVerdict
 
 root:
@@ -71,25 +72,57 @@ root:
 
     # From where it starts, the camera does not reach the far end of a long table
     # top: step up to the table (docked at its nearest side), look again, and learn
-    # the table once more from all the views.
-    - navigate_to: {goal: table, table: "${table}", name: step_up}
-    - observe:
-        name: observe_from_closer
-        heads: ${views}
-        append: true
-    - learn_table: {name: memorise, table: "${table}", names: "${names}"}
+    # the table once more from all the views. In a room too cramped to step up
+    # (no side to dock at), what the start's views show is what is learned; a
+    # learning that fails after the step fails the run.
+    - set: {key: moved, value: false}
+    - selector:
+        name: closer
+        children:
+          - sequence:
+              name: from_closer
+              children:
+                - navigate_to: {goal: table, table: "${table}", name: step_up}
+                - set: {key: moved, value: true}
+                - observe:
+                    name: observe_from_closer
+                    heads: ${views}
+                    append: true
+                - learn_table: {name: memorise, table: "${table}", names: "${names}"}
+          - sequence:
+              name: no_room_to_step_up
+              children:
+                - check: {condition: "not moved", name: stood_still}
+                - log:
+                    level: warning
+                    message: "no room to step up to table ${table}: learned from where the robot stands"
 
     # Nor does the TOF camera see the far end of a dark top from there (a walnut top 1.4 m
     # long comes out 3-10 cm short), and clean_table would take that end, seen from beside
     # the table, for the robot not being where it thinks. From beside the table both ends
     # are near: look at each, and learn the table again with them for its extent.
-    - navigate_to: {goal: table, table: "${table}", toward: [0.0, 5.0], standoff: 0.25, name: step_beside}
-    - observe: {name: observe_ends, heads: "${end_views}", observations: $extent}
     # From beside the table the objects are seen across it, too: one that stands behind
     # another in every view from its end is in front from here (seeds 13, 31 and 47 of the
     # cleaning benchmark had one or two hidden so, never learned, thrown away once moved).
-    - observe: {name: observe_beside, heads: "${side_views}", observations: $across}
-    - learn_table: {name: memorise_extent, table: "${table}", names: "${names}"}
+    - set: {key: moved, value: false}
+    - selector:
+        name: beside
+        children:
+          - sequence:
+              name: from_beside
+              children:
+                - navigate_to: {goal: table, table: "${table}", toward: [0.0, 5.0], standoff: 0.25, name: step_beside}
+                - set: {key: moved, value: true}
+                - observe: {name: observe_ends, heads: "${end_views}", observations: $extent}
+                - observe: {name: observe_beside, heads: "${side_views}", observations: $across}
+                - learn_table: {name: memorise_extent, table: "${table}", names: "${names}"}
+          - sequence:
+              name: no_room_beside
+              children:
+                - check: {condition: "not moved", name: stood_still}
+                - log:
+                    level: warning
+                    message: "no room beside table ${table}: its ends and the objects behind others are not learned"
 
     # Bins: the operator's measurements in the table frame, snapped onto the bins the laser sees.
     - teach_bins:

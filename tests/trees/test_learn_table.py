@@ -17,8 +17,9 @@ ACROSS = [[0.3, 0.45], [-0.3, 0.45]]
 PARAMS = {"table": "kitchen", "views": VIEWS, "end_views": ENDS, "side_views": ACROSS, "names": ["cup", "plate"],
           "burnable": [-1.0, 0.9], "unburnable": [-1.1, -0.8], "bin_snap": 0.2}
 VERIFY = "**/check_learned/verify_tidy"
-STEPS = ["stow_arm", "map_room", "observe_from_start", "first_look", "step_up", "observe_from_closer", "memorise",
-         "step_beside", "observe_ends", "observe_beside", "memorise_extent", "teach_bins",
+CLOSER = [f"closer/from_closer/{step}" for step in ("step_up", "observe_from_closer", "memorise")]
+BESIDE = [f"beside/from_beside/{step}" for step in ("step_beside", "observe_ends", "observe_beside", "memorise_extent")]
+STEPS = ["stow_arm", "map_room", "observe_from_start", "first_look", *CLOSER, *BESIDE, "teach_bins",
          "go_to_viewpoint/sequence/stow_arm", "go_to_viewpoint/sequence/navigate_to", "observe_again",
          "check_learned/verify_tidy"]
 
@@ -87,15 +88,15 @@ def test_each_step_gets_the_observations_and_parameters_it_needs(run_tree):
     assert seen("**/memorise_extent", "extent") == [(SIDE, tuple(h)) for h in ENDS]
     assert seen("**/memorise_extent", "across") == [(SIDE, tuple(h)) for h in ACROSS]
     assert seen(VERIFY) == [(VIEWPOINT, h) for h in heads]
-    step_beside = nodes["learn_table/sequence/step_beside"].params
+    step_beside = nodes["learn_table/sequence/beside/from_beside/step_beside"].params
     assert step_beside.table == "kitchen" and step_beside.toward == (0.0, 5.0)
-    for step in ("first_look", "memorise", "memorise_extent"):
+    for step in ("first_look", CLOSER[-1], BESIDE[-1]):
         params = nodes[f"learn_table/sequence/{step}"].params
         assert (params.table, params.names) == ("kitchen", ["cup", "plate"])
     bins = nodes["learn_table/sequence/teach_bins"].params
     assert (bins.table, bins.burnable, bins.unburnable) == ("kitchen", (-1.0, 0.9), (-1.1, -0.8))
     assert bins.refine_radius == 0.2
-    assert nodes["learn_table/sequence/step_up"].params.table == "kitchen"
+    assert nodes["learn_table/sequence/closer/from_closer/step_up"].params.table == "kitchen"
     assert nodes["learn_table/sequence/check_learned/verify_tidy"].params.table == "kitchen"
 
 
@@ -114,5 +115,26 @@ def test_a_learning_step_that_fails_fails_the_run_before_the_bins_are_taught(run
     """memorise fails (e.g. the names do not match the objects): nothing after it runs."""
     run, _ = learn(run_tree, mocks={"**/memorise": "failure"})
     assert run.status is Status.FAILURE
-    assert started(run) == STEPS[:STEPS.index("memorise") + 1]
+    assert started(run) == STEPS[:STEPS.index(CLOSER[-1]) + 1]
     assert "learned kitchen" not in logs(run, "info")
+
+
+def test_a_room_too_cramped_to_step_up_or_beside_learns_from_the_start_and_warns(run_tree):
+    """Seed 41 of the cleaning benchmark: no side of the table could be docked at, and learning failed
+    there. The start's views are learned (first_look), each skipped step is a warning, the rest runs."""
+    run, _ = learn(run_tree, mocks={"**/step_up": "failure", "**/step_beside": "failure"})
+    assert run.status is Status.SUCCESS
+    assert started(run) == [s for s in STEPS if s not in CLOSER[1:] + BESIDE[1:]]
+    assert logs(run, "warning") == ["no room to step up to table kitchen: learned from where the robot stands",
+                                    "no room beside table kitchen: its ends and the objects behind others are not "
+                                    "learned"]
+    assert logs(run, "info")[-1] == "learned kitchen"
+
+
+def test_a_learning_that_fails_after_the_step_beside_fails_the_run(run_tree):
+    """Only the step itself may be skipped: the learning with the ends failing (names that do not match
+    the objects seen) is not taken for a cramped room."""
+    run, _ = learn(run_tree, mocks={"**/memorise_extent": "failure"})
+    assert run.status is Status.FAILURE
+    assert started(run) == STEPS[:STEPS.index(BESIDE[-1]) + 1]
+    assert logs(run, "warning") == []
