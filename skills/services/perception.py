@@ -597,17 +597,12 @@ class Perception:
             polygons += self._ends(extent, first, polygons)
             pose, size = union_frame(first.pose, polygons)
             tables, clusters = [], []
-            for obs in [*views, *across]:
-                frame = self.frame(obs)
-                t = detect_table(frame.cloud, self.settings.method, Constraint(), reference=pose)
-                if t is None:      # seen with the first frame as reference: rarely lost now, but possible
-                    continue
-                found = extract_objects(frame.cloud, t, frame.registration, self.settings.extraction, frame.nir)
-                tables.append((obs, t, found))
-                whole = [o for o in found if o.color_mask is not None and o.color_mask.any()
-                         and not partial(o, frame) and _on(o.position, size)]
-                associate(clusters, len(tables) - 1, whole, self.settings.association)
+            for obs in views:
+                whole = self._whole(obs, pose, size, tables)
+                if whole is not None:
+                    associate(clusters, len(tables) - 1, whole, self.settings.association)
             clusters = [c for c in unmerged(clusters) if not _phantom(c, tables)]
+            clusters += self._behind(across, pose, size, tables, clusters)
             if not clusters:
                 raise PerceptionError(f"no object stands on table {name!r} in any observation: learn_table "
                                       f"memorises the tidy table with its objects on it")
@@ -653,6 +648,40 @@ class Perception:
                      for i, c in enumerate(clusters) for k, o in c.members if k == 0]
             return LearnedTable(name, pose, size, height, sorted(learned, key=lambda o: o.name), len(tables),
                                 tables[0][0], shown)
+
+    def _whole(self, obs: Observation, pose: np.ndarray, size, tables: list) -> list[TableObject] | None:
+        """The objects ``obs`` shows whole on the top (``pose``, ``size``); the view joins ``tables``.
+        None: the table is not found in it."""
+        frame = self.frame(obs)
+        t = detect_table(frame.cloud, self.settings.method, Constraint(), reference=pose)
+        if t is None:      # seen with the first frame as reference: rarely lost now, but possible
+            return None
+        found = extract_objects(frame.cloud, t, frame.registration, self.settings.extraction, frame.nir)
+        tables.append((obs, t, found))
+        return [o for o in found if o.color_mask is not None and o.color_mask.any()
+                and not partial(o, frame) and _on(o.position, size)]
+
+    def _behind(self, across: Sequence[Observation], pose: np.ndarray, size, tables: list,
+                clusters: list[_Cluster]) -> list[_Cluster]:
+        """The objects the views from beside the table (``across``) add to ``clusters`` (those they also
+        see get these views).
+
+        From beside the table the far objects lie at a grazing angle: a tall box's edge comes out as a
+        slice of its own, centimetres off, and two neighbours as one. An object only these views show
+        counts when two of them show it, it is no slice of an object the other views learned (its
+        centre outside their footprints, grown by ``association``), and no two of those stand in its
+        footprint (seeds 9, 17, 45 and 48 of the cleaning benchmark learned such slices, and dropped
+        the box they were cut from as a merge of them).
+        """
+        within = self.settings.association
+        found = list(clusters)
+        for obs in across:
+            whole = self._whole(obs, pose, size, tables)
+            if whole is not None:
+                associate(found, len(tables) - 1, whole, within)
+        return [c for c in found[len(clusters):] if len({k for k, _ in c.members}) >= 2
+                and not any(_inside(k.typical, c.position, within) for k in clusters)
+                and sum(_inside(c.typical, k.position, 0.01) for k in clusters) < 2]
 
     def _ends(self, extent: Sequence[Observation], first: Table, polygons: list[np.ndarray]) -> list[np.ndarray]:
         """The top each of ``extent`` sees, in ``first``'s frame, for the length only: cut to the width

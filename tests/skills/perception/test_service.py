@@ -72,6 +72,35 @@ def test_views_of_one_object_join_across_viewpoints_and_neighbours_stay_apart():
     assert len(plates) == 1
 
 
+def test_the_views_from_beside_the_table_add_only_what_two_of_them_show_and_no_slice_of_a_learned_object():
+    """Seed 47's mug and bottle, behind a box from every view of the table's end, are seen from beside
+    it; a tall box's edge there comes out as a slice centimetres off, and two neighbours as one."""
+    from skills.services.perception import Perception, Settings
+
+    box = _Cluster([(0, _object(-0.19, -0.11, size=(0.2, 0.08, 0.28), period=math.pi)),
+                    (1, _object(-0.19, -0.11, size=(0.2, 0.08, 0.28), period=math.pi))])
+    cup = _Cluster([(0, _object(0.3, -0.2)), (1, _object(0.3, -0.2))])
+    behind, slice_, merged = (0.17, 0.22), dict(size=(0.07, 0.03, 0.28)), dict(size=(0.6, 0.08, 0.1))
+    seen_across = [      # behind the box; a slice of it; the cup; box and cup as one
+        [_object(*behind), _object(-0.16, -0.05, **slice_), _object(0.31, -0.19), _object(0.05, -0.15, **merged)],
+        # ... and something only this view shows
+        [_object(0.18, 0.22), _object(-0.16, -0.05, **slice_), _object(0.05, -0.15, **merged), _object(-0.4, 0.3)],
+    ]
+    p = Perception.__new__(Perception)
+    p.settings = Settings()
+    tables = [None, None]
+
+    def whole(obs, pose, size, tables_):
+        tables_.append(None)
+        return seen_across[obs]
+
+    p._whole = whole
+    added = p._behind([0, 1], np.eye(4), (1.2, 0.8), tables, [box, cup])
+    assert [tuple(np.round(c.position, 3)) for c in added] == [(0.175, 0.22)]
+    assert len(added[0].members) == 2 and len(cup.members) == 3      # the cup gets the view that sees it
+    assert len(tables) == 4
+
+
 def test_a_detection_spanning_two_objects_seen_apart_elsewhere_is_dropped():
     mug, jar = _Cluster([(0, _object(0.18, -0.11)), (1, _object(0.18, -0.11))]), _Cluster([(1, _object(0.45, -0.12))])
     merged = _Cluster([(0, _object(0.31, -0.115, size=(0.33, 0.08, 0.1), period=math.pi))])

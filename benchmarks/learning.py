@@ -1,0 +1,119 @@
+"""What learn_table memorises of a tidy table, against the world's truth.
+
+Each episode (seed S + k): the cleaning benchmark's tidy scene
+(``generate.tidy(seed, graspable=True)``) on a fresh lockstep robot and
+site database, the shipped ``learn_table`` tree, then each memorised place
+(map frame, through the table's memorised pose) matched one to one with
+the known objects' true positions, nearest pairs first, within
+``--within`` (3 cm: the cleaning task's tolerance). Reported per episode
+and in all: objects on the table, learned, matched, **missed** (a known
+object with no place: the clean throws it away as rubbish once the mess
+moves it) and **extra** (a place of no object: a fragment learned as an
+object, which no later look finds). The cleaning benchmark's episodes
+fail on both; this one measures learning alone, in a fraction of the time.
+
+    .venv/bin/python benchmarks/learning.py [--episodes N] [--seed S] [--quick] [--jobs N] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cleaning import run_tree  # noqa: E402
+from figures import write_json  # noqa: E402
+from hardware.sim import generate  # noqa: E402
+from hardware.sim.poses import se2  # noqa: E402
+from skills.robots.sim import lockstep  # noqa: E402
+
+
+def episode(seed: int, within: float, work: Path) -> dict:
+    """Learn one seeded tidy table on a fresh robot; its memorised places against the truth."""
+    scene = work / f"tidy_{seed}.yaml"
+    scene.write_text(generate.tidy(seed, graspable=True).to_yaml())
+    started = time.perf_counter()
+    services = lockstep({"scene": str(scene), "knowledge": str(work / f"site_{seed}.db")})
+    try:
+        truth = services.sim.truth()
+        world_T_map = se2(*truth["base_pose"]) @ np.linalg.inv(se2(*truth["odometry"]))   # map = odom here
+        outcome, failures = run_tree(services, "learn_table", {}, None)
+        known = {o["name"]: np.array(o["position"][:2]) for o in truth["objects"]
+                 if o["kind"] == "known" and o["table"] is not None}
+        out = {"seed": seed, "learned": outcome.result, "objects": len(known), "failures": failures[-2:]}
+        table = services.knowledge.table("table") if outcome.result == "success" else None
+        if table is None:
+            return {**out, "places": 0, "matched": 0, "missed": sorted(known), "extra": [],
+                    "wall_time": round(time.perf_counter() - started, 1)}
+        places = {p.name: (world_T_map @ table.pose @ [p.x, p.y, 0.0, 1.0])[:2]
+                  for p in services.knowledge.db.layout("table").placements}
+        pairs = sorted((float(np.linalg.norm(xy - places[n])), n, o) for n in places for o, xy in known.items())
+        matched: dict[str, tuple[str, float]] = {}
+        for d, name, obj in pairs:
+            if d <= within and name not in matched and obj not in {o for o, _ in matched.values()}:
+                matched[name] = (obj, d)
+        found = {o for o, _ in matched.values()}
+        return {**out, "places": len(places), "matched": len(matched),
+                "missed": sorted(set(known) - found), "extra": sorted(set(places) - set(matched)),
+                "error_cm": round(100 * max((d for _, d in matched.values()), default=0.0), 1),
+                "wall_time": round(time.perf_counter() - started, 1)}
+    finally:
+        services.close()
+
+
+def table(episodes: list[dict]) -> str:
+    rows = [" seed  objects  learned  matched  missed  extra  worst cm  what"]
+    for e in episodes:
+        what = "; ".join(filter(None, [
+            e["learned"] if e["learned"] != "success" else "",
+            ("missed " + ", ".join(e["missed"])) if e["missed"] else "",
+            ("extra " + ", ".join(e["extra"])) if e["extra"] else ""]))
+        rows.append(f"{e['seed']:5d}  {e['objects']:7d}  {e['places']:7d}  {e['matched']:7d}  {len(e['missed']):6d}  "
+                    f"{len(e['extra']):5d}  {e.get('error_cm', 0.0):8.1f}  {what}")
+    s = summary(episodes)
+    rows.append(f"  all  {s['objects']:7d}  {s['places']:7d}  {s['matched']:7d}  {s['missed']:6d}  {s['extra']:5d}"
+                f"            episodes all right: {s['exact']} / {s['episodes']}")
+    return "\n".join(rows)
+
+
+def summary(episodes: list[dict]) -> dict:
+    total = {k: sum(e[k] for e in episodes) for k in ("objects", "places", "matched")}
+    missed, extra = (sum(len(e[k]) for e in episodes) for k in ("missed", "extra"))
+    return {"episodes": len(episodes), **total, "missed": missed, "extra": extra,
+            "exact": sum(not e["missed"] and not e["extra"] for e in episodes),
+            "matched_share": round(total["matched"] / total["objects"], 4) if total["objects"] else math.nan,
+            "wall_time_mean": round(sum(e["wall_time"] for e in episodes) / len(episodes), 1)}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--seed", type=int, default=0, help="the first episode's seed (the others follow)")
+    p.add_argument("--quick", action="store_true", help="4 episodes")
+    p.add_argument("--within", type=float, default=0.03, help="metres a place may be off its object (default 0.03)")
+    p.add_argument("--jobs", type=int, default=1, help="episodes at once, each in its own process")
+    p.add_argument("--json", type=Path)
+    args = p.parse_args(argv)
+    n = 4 if args.quick else args.episodes
+    with tempfile.TemporaryDirectory() as tmp, ProcessPoolExecutor(
+            args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        episodes = list(pool.map(episode, range(args.seed, args.seed + n), [args.within] * n, [Path(tmp)] * n))
+    print(table(episodes))
+    if args.json:
+        write_json(args.json, {"seed": args.seed, "within": args.within, "summary": summary(episodes),
+                               "episodes": episodes})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
