@@ -668,10 +668,10 @@ class Perception:
 
         From beside the table the far objects lie at a grazing angle: a tall box's edge comes out as a
         slice of its own, centimetres off, and two neighbours as one. An object only these views show
-        counts when two of them show it, it is no slice of an object the other views learned (its
-        centre outside their footprints, grown by ``association``), and no two of those stand in its
-        footprint (seeds 9, 17, 45 and 48 of the cleaning benchmark learned such slices, and dropped
-        the box they were cut from as a merge of them).
+        counts when it is no slice of an object the other views learned (its centre outside their
+        footprints, grown by ``association``) and no two of those stand in its footprint (kept
+        whole, these views gave seeds 11, 17 and 18 of the cleaning benchmark slices learned as
+        objects, and a box dropped as a merge of two of its slices).
         """
         within = self.settings.association
         found = list(clusters)
@@ -679,8 +679,8 @@ class Perception:
             whole = self._whole(obs, pose, size, tables)
             if whole is not None:
                 associate(found, len(tables) - 1, whole, within)
-        return [c for c in found[len(clusters):] if len({k for k, _ in c.members}) >= 2
-                and not any(_inside(k.typical, c.position, within) for k in clusters)
+        return [c for c in found[len(clusters):]
+                if not any(_inside(k.typical, c.position, within) for k in clusters)
                 and sum(_inside(c.typical, k.position, 0.01) for k in clusters) < 2]
 
     def _ends(self, extent: Sequence[Observation], first: Table, polygons: list[np.ndarray]) -> list[np.ndarray]:

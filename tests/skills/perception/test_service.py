@@ -72,7 +72,7 @@ def test_views_of_one_object_join_across_viewpoints_and_neighbours_stay_apart():
     assert len(plates) == 1
 
 
-def test_the_views_from_beside_the_table_add_only_what_two_of_them_show_and_no_slice_of_a_learned_object():
+def test_the_views_from_beside_the_table_add_what_they_alone_show_but_no_slice_of_a_learned_object():
     """Seed 47's mug and bottle, behind a box from every view of the table's end, are seen from beside
     it; a tall box's edge there comes out as a slice centimetres off, and two neighbours as one."""
     from skills.services.perception import Perception, Settings
@@ -96,7 +96,7 @@ def test_the_views_from_beside_the_table_add_only_what_two_of_them_show_and_no_s
 
     p._whole = whole
     added = p._behind([0, 1], np.eye(4), (1.2, 0.8), tables, [box, cup])
-    assert [tuple(np.round(c.position, 3)) for c in added] == [(0.175, 0.22)]
+    assert [tuple(np.round(c.position, 3)) for c in added] == [(0.175, 0.22), (-0.4, 0.3)]
     assert len(added[0].members) == 2 and len(cup.members) == 3      # the cup gets the view that sees it
     assert len(tables) == 4
 
