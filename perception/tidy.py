@@ -7,9 +7,9 @@ cleaning it compares what it sees with that layout (:func:`compare`):
 - a known object is **in place** when its position is within
   ``position_tolerance`` and its yaw within ``yaw_tolerance`` of the
   memorised pose, else **out of place** (with both errors);
-- a memorised object not seen is **missing**, unless no view shows its
-  place (``hidden``: behind another object from every view), where it is
-  taken to stand; a known object seen but not in the layout (or seen
+- a memorised object not seen is **missing**, unless its place is named
+  ``hidden`` (behind another object in the views: the caller judges), where
+  it is taken to stand; a known object seen but not in the layout (or seen
   twice) is **extra**;
 - unknown objects still on the table are **rubbish** left;
 - debris regions still detected add up to the **debris area**.

@@ -144,7 +144,7 @@ class TidyVerdict:
     missing: list[str] = field(default_factory=list)
     rubbish: int = 0
     debris_area: float = 0.0
-    hidden: list[str] = field(default_factory=list)  # not seen, but no view shows its place: taken as there
+    hidden: list[str] = field(default_factory=list)  # not seen, its place behind another object: taken as there
     detail: Any = field(default=None, repr=False)   # perception.tidy.TidyReport
 
 

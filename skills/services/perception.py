@@ -602,6 +602,7 @@ class Perception:
                 if whole is not None:
                     associate(clusters, len(tables) - 1, whole, self.settings.association)
             clusters = [c for c in unmerged(clusters) if not _phantom(c, tables)]
+            front = len(tables)                 # the views the table's appearance is learned from
             clusters += self._behind(across, pose, size, tables, clusters)
             if not clusters:
                 raise PerceptionError(f"no object stands on table {name!r} in any observation: learn_table "
@@ -630,9 +631,7 @@ class Perception:
                 learned.append(LearnedObject(chosen[i], cluster.position, cluster.yaw, cluster.yaw_period,
                                              len(features)))
             samples = []
-            for obs, t, found in tables:
-                if any(obs is o for o in across):
-                    continue
+            for obs, t, found in tables[:front]:
                 f = obs.detail
                 samples.append(TableModel.frame_features(f.cloud, t, f.registration, f.color, f.nir,
                                                          f.integration_time, found, self.settings.table_model).values)
