@@ -288,7 +288,7 @@ class Perception:
                                         float(verdicts[i].max(initial=0.0)),
                                         confidence=c, target=None, in_place=None)
                     for i, (obj, j, c) in enumerate(zip(objects, labels, confidences))]
-            seen = self.place(self._recall(seen, observation.stamp, table), self.db.layout(table))
+            seen = self.place(self._recall(seen, observation.stamp, table, heights), self.db.layout(table))
             s = self.settings
             for o in seen:
                 if o.target is not None and o.confidence >= s.recall_confidence and \
@@ -342,25 +342,33 @@ class Perception:
 
     begin_run = forget          # a new run: what earlier runs saw may have been moved since
 
-    def _recall(self, seen: list[SceneObject], stamp: float, table: str) -> list[SceneObject]:
-        """Unknown objects standing where a recent view surely saw a known one take its label.
+    def _recall(self, seen: list[SceneObject], stamp: float, table: str,
+                heights: dict[str, float | None] | None = None) -> list[SceneObject]:
+        """Unknown objects standing where a known one was surely seen, or put, take its label.
 
         A view from another angle may see a known object badly (a sliver
         beside a nearer object, its plain side): if a view at most
         ``recall_window`` s ago saw a known object here (within
         ``association``) with at least ``recall_confidence``, and this view
         gives that label to nothing else, this is that object, as sure as
-        it was then (``meta["recalled"]`` holds that view's stamp). Throwing
-        it away could not be undone.
+        it was then (``meta["recalled"]`` holds that view's stamp). So is one
+        at a known object's place where, at most ``placed_window`` s ago, the
+        robot put it or a view surely saw it (:meth:`_taken`'s memory): the
+        robot moves nothing off its place, and a place seen bare since is
+        forgotten. Either way only when its height fits the learned object's
+        (``heights``, by label). Throwing it away could not be undone.
         """
         s = self.settings
         self._sightings = [g for g in self._sightings if 0.0 <= stamp - g.stamp <= s.recall_window]
+        placed = [g for g in self._placed.values() if 0.0 <= stamp - g.stamp <= s.placed_window]
         given = {o.label for o in seen if o.label}
+        heights = heights or {}
         out = []
         for o in seen:
             if o.label is None and not o.partial:
-                near = [g for g in self._sightings if g.table == table and g.label not in given
-                        and math.dist(g.position, o.position) <= s.association]
+                near = [g for g in self._sightings + placed if g.table == table and g.label not in given
+                        and math.dist(g.position, o.position) <= s.association
+                        and height_fits(o.size[2], [heights.get(g.label)], s.height_tolerance)[0]]
                 if near:
                     g = max(near, key=lambda g: g.confidence)
                     o.detail.meta["recalled"] = g.stamp

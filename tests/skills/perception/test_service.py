@@ -214,7 +214,7 @@ def test_an_object_a_recent_view_surely_knew_keeps_its_name_when_seen_badly():
     from skills.services.perception import Perception, Settings
 
     p = Perception.__new__(Perception)            # _recall needs only settings and its memory
-    p.settings, p._sightings = Settings(), []
+    p.settings, p._sightings, p._placed = Settings(), [], {}
     first = p._recall([_seen("obj1", (0.10, 0.20), "mug", 0.8), _seen("obj2", (-0.3, 0.0), "cup", 0.1)], 10.0, "t")
     assert [o.label for o in first] == ["mug", "cup"]
     # the next view sees the mug as a sliver: rubbish; 3 cm from where the mug was, it is the mug
@@ -226,6 +226,29 @@ def test_an_object_a_recent_view_surely_knew_keeps_its_name_when_seen_badly():
     assert p._recall([_seen("a", (0.1, 0.2))], 30.0, "other")[0].label is None
     assert p._recall([_seen("a", (0.2, 0.2))], 30.0, "t")[0].label is None
     assert p._recall([_seen("a", (0.1, 0.2))], 10.0 + p.settings.recall_window + 1.0, "t")[0].label is None
+
+
+def test_an_object_at_the_place_the_robot_put_a_known_one_keeps_its_name_when_seen_badly():
+    """The robot put the cup at its place; a later view from elsewhere takes it for rubbish."""
+    import threading
+
+    from skills.services.perception import Perception, Settings
+
+    p = Perception.__new__(Perception)
+    p.settings, p._sightings, p._placed, p._lock = Settings(), [], {}, threading.RLock()
+    cup = dataclasses.replace(_seen("obj3", (0.30, -0.10), "cup", 0.8), target=(0.10, 0.20, 0.0))
+    p.put_in_place("t", cup, 10.0)
+    heights = {"cup": 0.1, "mug": 0.1}
+    later = 10.0 + p.settings.recall_window + 100.0          # long past what a view's sighting holds
+    again = p._recall([_seen("obj1", (0.12, 0.19)), _seen("obj2", (-0.3, 0.0))], later, "t", heights)
+    assert again[0].label == "cup" and again[0].confidence == 0.8 and again[0].detail.meta["recalled"] == 10.0
+    assert again[1].label is None
+    # not one of another height, nor when this view names another object the cup, nor on another table,
+    # nor once the place's memory has run out
+    assert p._recall([_seen("a", (0.1, 0.2))], later, "t", {"cup": 0.2})[0].label is None
+    assert p._recall([_seen("a", (0.1, 0.2)), _seen("b", (0.4, 0.0), "cup", 0.5)], later, "t", heights)[0].label is None
+    assert p._recall([_seen("a", (0.1, 0.2))], later, "other", heights)[0].label is None
+    assert p._recall([_seen("a", (0.1, 0.2))], 10.0 + p.settings.placed_window + 1.0, "t", heights)[0].label is None
 
 
 def _looking_down(stamp: float, depth: np.ndarray | None = None):
