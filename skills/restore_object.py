@@ -14,7 +14,8 @@ recognised less surely than ``identify_below`` is first recognised again
 from close: a look-alike that a distant view took for another known object
 goes to its own place (or stays, if it is there). Otherwise: grasp it (driving to the side facing it when
 needed), carry it (driving to the side facing its place when needed), put
-it down there, back off and stow the arm. When it cannot be put at its
+it down there (up to 1.5 cm off it, away from a neighbour that reaches into the place: still in
+place), back off and stow the arm. When it cannot be put at its
 place (the place is taken, out of reach from every side) it is put back
 where it was taken from, or failing that on the nearest free spot of the
 table (never kept in the gripper), and the skill fails saying why.
@@ -33,7 +34,7 @@ import numpy as np
 from executive import Status
 from perception.tidy import yaw_error
 from skills._worker import WorkerSkill
-from skills.services.manipulation import CLOSE_FORCE, fetch, known_from_close, put, retreat, seen_close, set_down
+from skills.services.manipulation import CLOSE_FORCE, NUDGES, fetch, known_from_close, put, retreat, seen_close, set_down
 from skills.services.motion import MotionError
 from skills.types import TURN, SceneObject, TableEstimate
 
@@ -93,6 +94,7 @@ class RestoreObject(WorkerSkill):
         self.obj, self.table, self.objects = self.read("object"), self.read("table"), self.read("objects")
         self.given = self.obj                          # self.obj becomes another known one if a close look says so
         self.left: SceneObject | None = None          # where the object was set down, if not at its place
+        self.put_at: tuple[float, float, float] | None = None   # where it was put at its place (nudged, maybe)
         super().start()
 
     def work(self, token) -> str:
@@ -138,9 +140,8 @@ class RestoreObject(WorkerSkill):
                               f"deg off too (modulo {math.degrees(seen.symmetry):.0f})"))
             held = fetch(m, nav, self.service("perception"), gripper, obj, self.table, self.objects, token,
                          force=self.params.force, **common)
-            target = obj.target
             try:
-                put(m, nav, gripper, held, target, self.table, self.objects, token, **common)
+                self.put_at = put(m, nav, gripper, held, obj.target, self.table, self.objects, token, **common)
             except MotionError as error:
                 self.event(f"cannot put {name} at its place ({error}); putting it back")
                 where = self._set_down(m, nav, gripper, held, token, common)
@@ -149,7 +150,7 @@ class RestoreObject(WorkerSkill):
                                   final=error.final)
             retreat(m, token)
         self.service("perception").put_in_place(self.table.name, obj, self.service("clock").now())
-        self.event(f"{name} restored", at=[round(float(v), 3) for v in target])
+        self.event(f"{name} restored", at=[round(float(v), 3) for v in self.put_at])
         return "restored"
 
     def _identified(self, m, obj: SceneObject, token) -> SceneObject:
@@ -201,7 +202,7 @@ class RestoreObject(WorkerSkill):
         where = set_down(m, nav, gripper, held, [back], self.table, self.objects, token, **common)
         self.left = dataclasses.replace(self.obj, position=(float(where[0]), float(where[1])), yaw=float(where[2]),
                                         in_place=False)
-        if where == back:
+        if math.hypot(where[0] - back[0], where[1] - back[1]) <= max(NUDGES) + 1e-9:
             return "back where it was"
         self.event(f"{seen.label or seen.id} could not be put back; set down on a free spot", at=list(where))
         return f"down at ({where[0]:+.2f}, {where[1]:+.2f}), a free spot"
@@ -212,7 +213,7 @@ class RestoreObject(WorkerSkill):
 
     def done(self, result) -> Status:
         if result == "restored":
-            x, y, yaw = self.obj.target
+            x, y, yaw = self.put_at
             self._moved(dataclasses.replace(self.obj, position=(x, y), yaw=yaw, in_place=True))
         elif self.obj is not self.given:                # identified from close as the known one at its place
             self._moved(self.obj)

@@ -60,6 +60,7 @@ LOOK_WITHIN = 0.08            # m: how far from where it was seen an object may 
 ALIKE = 0.015                 # m: a second look this close in size (and of the same shape) also gives the yaw
 LIFT_CLEAR = 0.02             # m a lifted object's bottom rises above a neighbour it stood against
 MAX_LIFT = 0.25               # m: the highest lift
+NUDGES = (0.01, 0.015)        # m a put may stand off a place that a neighbour crowds (in place: within 3 cm)
 
 
 class Slip(MotionError):
@@ -277,7 +278,11 @@ def plan_place(motion: Motion, held: Held, target: tuple[float, float, float], t
     obj = held.object
     base_T_table = m.base_T_table()
     tool_T_object = Pose.from_matrix(held.tool_T_object)
-    turns = [0.0, np.pi] if obj.shape == "box" else [0.0]      # a box looks the same half a turn round
+    # turns that leave it looking the same, the memorised yaw's first: a box's half turn, a square one's
+    # quarter (the fingers on the other faces: a neighbour may crowd one pair), a can's any (place_poses)
+    symmetry = obj.symmetry
+    turns = [0.0] if symmetry in (0.0, TURN) else \
+        sorted((k * symmetry for k in range(round(TURN / symmetry))), key=lambda t: (t % np.pi > 1e-9, t))
     # Flat things (plates, coasters) may be under the rim of what is set down beside them: the
     # simulation lets them overlap, as a real plate's rim slides under a cup's foot.
     flat = [(m.held, name) for name, shape in m.model.obstacles.items()
@@ -289,7 +294,7 @@ def plan_place(motion: Motion, held: Held, target: tuple[float, float, float], t
     for turn in turns:
         centre = Pose.from_matrix(base_T_table @ se2(target[0], target[1], target[2] + turn,
                                                      obj.size[2] / 2 + PLACE_LIFT))
-        for p in place_poses(tool_T_object, centre):
+        for p in place_poses(tool_T_object, centre, symmetric=symmetry == 0.0):
             token.raise_if_cancelled()
             pre = m.solve(p.pre_place)
             if not pre:
@@ -588,22 +593,62 @@ def fetch(motion: Motion, navigation, perception, gripper, obj: SceneObject, tab
 
 
 def put(motion: Motion, navigation, gripper, held: Held, target, table: TableEstimate, objects, token, *,
-        progress=None, event=lambda *a, **k: None) -> None:
-    """Place the held object at table pose ``target``, driving round the table if needed."""
+        progress=None, event=lambda *a, **k: None) -> tuple[float, float, float]:
+    """Place the held object at table pose ``target``, driving round the table if needed; where it was put.
+
+    When a neighbour stands into the place (a box turned a little at its own
+    place reaches into the next one's), the put may go up to ``NUDGES`` away
+    from it: still in place, where the exact place was refused from every side.
+    """
     m = motion
+    targets = nudged(target, held.object, objects)
+
+    def attempt() -> PlacePlan:
+        refused = None
+        for t in targets:
+            try:
+                return plan_place(m, held, t, token)
+            except MotionError as error:
+                refused = refused or error          # the exact place's reason is the one to tell
+        raise refused
+
     plan = Reach(m, navigation, table, objects, token, progress=progress, event=event).plan(
-        target[:2], f"put {_label(held.object)} down", lambda: plan_place(m, held, target, token))
+        target[:2], f"put {_label(held.object)} down", attempt)
     place(m, gripper, held, plan, token)
+    off = float(np.hypot(plan.target[0] - target[0], plan.target[1] - target[1]))
+    if off > 0.0:
+        event(f"{_label(held.object)} put {off * 100:.1f} cm off the place asked for: a neighbour reaches into it")
+    return plan.target
+
+
+def nudged(target, held: SceneObject, objects) -> list[tuple[float, float, float]]:
+    """``target``, then (if neighbours' footprints reach into the held object's there) the same pose
+    moved ``NUDGES`` straight away from them. Footprints are circles (half diagonals)."""
+    def reach(o: SceneObject) -> float:
+        return float(np.hypot(o.size[0], o.size[1])) / 2
+
+    at = np.asarray(target[:2], float)
+    away = np.zeros(2)
+    for o in objects:
+        gap = at - np.asarray(o.position, float)
+        apart = float(np.hypot(*gap))
+        if o.id != held.id and 1e-6 < apart < reach(o) + reach(held):
+            away += gap / apart
+    if np.hypot(*away) < 1e-6:
+        return [tuple(target)]
+    away /= np.hypot(*away)
+    return [tuple(target)] + [(float(at[0] + d * away[0]), float(at[1] + d * away[1]), float(target[2]))
+                              for d in NUDGES]
 
 
 def put_first(motion: Motion, navigation, gripper, held: Held, targets, table: TableEstimate, objects, token,
               **kw) -> tuple[float, float, float]:
-    """:func:`put` at the first of ``targets`` that works; which one. MotionError naming each one's reason."""
+    """:func:`put` at the first of ``targets`` that works; where (that one, or a nudge off it). MotionError
+    naming each one's reason."""
     tried = []
     for target in targets:
         try:
-            put(motion, navigation, gripper, held, target, table, objects, token, **kw)
-            return tuple(target)
+            return put(motion, navigation, gripper, held, target, table, objects, token, **kw)
         except MotionError as error:
             tried.append(f"at ({target[0]:+.2f}, {target[1]:+.2f}): {error}")
     raise MotionError("; ".join(tried) or "no place to try")

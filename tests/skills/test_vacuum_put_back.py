@@ -28,6 +28,7 @@ def skill(monkeypatch):
         calls["put"].append(tuple(round(v, 3) for v in target))
         if not calls["allowed"](target):
             raise MotionError(f"no way to put {held.object.id} at ({target[0]:+.2f}, {target[1]:+.2f})")
+        return tuple(target)
 
     monkeypatch.setattr(vr, "put", put)
     monkeypatch.setattr(manipulation, "put", put)          # under set_down's put_first

@@ -12,9 +12,11 @@ import math
 import numpy as np
 import pytest
 
+from hardware.sim import catalogue
 from motion_stage import (arm_at_rest, dock, failures, halt_took, pose_error, run, scene_objects, stowed,
-                          table_estimate, work_on, world)
+                          table_estimate, truth_object, work_on, world)
 from skills.plan_and_move import PlanAndMove
+from skills.services.manipulation import NUDGES
 from skills.robots.sim import lockstep
 
 SEED = 0
@@ -216,6 +218,32 @@ def test_restore_object_looks_again_before_turning_an_object_at_its_place(robot)
     assert np.allclose(robot.arm.state().position, arm)
     gap, turn = pose_error(robot, "blue_block", (x, y, yaw))
     assert gap < 0.005 and turn < 1.0
+
+
+def test_restore_object_puts_a_cube_beside_a_neighbour_that_reaches_into_its_place(robot):
+    """A jar standing 3 mm into the cube's place: the cube goes down a little off its place (and a
+    quarter turn round: the fingers on the faces the jar is not against), away from the jar, still
+    within 3 cm and 15 degrees of it; ``object`` says where it went."""
+    target = work_on(robot, "blue_block", SEED)["object"].target
+    cube_size = catalogue.item(truth_object(robot, "blue_block").item).size
+    jar_size = catalogue.item(truth_object(robot, "black_jar").item).size
+    face = np.array([math.cos(target[2]), math.sin(target[2])])
+    face *= -np.sign(face @ np.asarray(target[:2]))                    # the face toward the table's middle
+    jar_at = np.asarray(target[:2]) + face * (cube_size[0] / 2 + jar_size[0] / 2 - 0.003)
+    robot.sim.move("blue_block", at=(-0.30, -0.28), yaw=-0.5, table="table")
+    robot.sim.move("black_jar", at=tuple(jar_at), yaw=0.0, table="table")
+    bb = work_on(robot, "blue_block", SEED)
+    outcome, after, entries = run(robot, "  restore_object\n", blackboard=bb)
+    assert outcome.result == "success", failures(entries)
+    gap, turn = pose_error(robot, "blue_block", target)
+    assert 0.005 < gap < 0.03 and folded(turn, 90.0) < 15.0, (gap, turn)
+    cube = truth_object(robot, "blue_block").table_pose
+    assert math.dist(cube[:2], jar_at) > math.dist(target[:2], jar_at) + 0.005      # away from the jar
+    # ``object`` is where the put went: off the place by a nudge, and in place
+    assert 0.005 < math.dist(after["object"].position, target[:2]) <= max(NUDGES) + 1e-9
+    assert after["object"].in_place is True
+    assert any("cm off the place asked for: a neighbour reaches into it" in e.get("message", "")
+               for e in entries if e["kind"] == "event")
 
 
 def test_restore_object_whose_place_cannot_be_reached_puts_it_back_and_says_why(robot):
