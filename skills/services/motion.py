@@ -306,16 +306,26 @@ class Motion:
         return motion.state
 
     def touching(self, obj: SceneObject, within: float = 0.02) -> list[SceneObject]:
-        """The scene's objects whose footprints come within ``within`` m of ``obj``'s.
+        """The scene's objects that ``obj`` (held, or about to be) or the fingers touch.
 
-        Footprints are circles round the perceived boxes: perception's run
-        wide, so neighbours that stand touching seem to overlap.
+        Two tests, either will do: footprints (circles of half the longest
+        side) coming within ``within`` m of each other, since perception's
+        run wide and neighbours that stand touching seem to overlap; and the
+        planner's own shapes in contact now (within its margin), since boxes
+        turned corner to corner reach further than those circles.
         """
         with self.lock:
             reach = max(obj.size[:2]) / 2 + within
-            return [o for o in self._objects.values() if o.id != obj.id
+            near = {o.id for o in self._objects.values() if o.id != obj.id
                     and np.hypot(o.position[0] - obj.position[0], o.position[1] - obj.position[1])
-                    < reach + max(o.size[:2]) / 2]
+                    < reach + max(o.size[:2]) / 2}
+            others = {object_name(o): o.id for o in self._objects.values() if o.id != obj.id}
+            mine = {object_name(obj), *self.model.links_fixed_to(TOOL)}
+            for pair in self.model.contacts(self.q()):
+                for a, b in (pair, pair[::-1]):
+                    if a in mine and b in others:
+                        near.add(others[b])
+            return [o for o in self._objects.values() if o.id in near]
 
     # ------------------------------------------------------------------ held objects
     def attach(self, name: str, shape) -> None:

@@ -334,6 +334,33 @@ def test_an_object_touching_a_neighbour_is_lifted_past_it(robot):
     assert gap < 0.03 and robot.sim.truth()["held"] is None
 
 
+def test_an_object_whose_seen_corner_nearly_meets_a_neighbours_is_lifted_past_it(robot):
+    """A jar seen as a box turned 45 deg, a cube turned so too, their seen corners 4 mm apart: round
+    footprints (half the longest side) miss them, but the planner's boxes touch within its margin. The
+    grasp lifts the jar all the same (seed 17 of the cleaning benchmark failed so three times)."""
+    outcome, _, entries = run(robot, "  navigate_to: {goal: table}\n")
+    assert outcome.result == "success", failures(entries)
+    corner = math.sqrt(2) / 2
+    apart = corner * 0.07 + corner * 0.06 + 0.004                         # seen corners 4 mm apart
+    robot.sim.move("black_jar", at=(-0.32, 0.0), yaw=0.0, table="table")
+    robot.sim.move("blue_block", at=(-0.32, apart), yaw=math.pi / 4, table="table")
+    bb = work_on(robot, "black_jar", SEED)
+    turned = {bb["object"].id: dataclasses.replace(bb["object"], shape="box", size=(0.07, 0.07, 0.11),
+                                                    yaw=math.pi / 4)}
+    bb["objects"] = [turned.get(o.id, o) for o in bb["objects"]]
+    bb["object"] = turned[bb["object"].id]
+    outcome, bb, entries = run(robot, """
+  sequence:
+    - grasp: {look_again: false}
+    - place: {at: [-0.40, 0.30, 0.0]}
+    - retreat
+""", blackboard=bb)
+    assert outcome.result == "success", failures(entries)
+    gap, _ = pose_error(robot, "black_jar", (-0.40, 0.30, 0.0))
+    assert gap < 0.03 and robot.sim.truth()["held"] is None
+    assert pose_error(robot, "blue_block", (-0.32, apart, 0.0))[0] < 0.005          # the cube was not pushed
+
+
 @pytest.mark.slow
 def test_a_grasp_out_of_reach_from_every_side_fails_saying_where_it_tried(robot):
     """An object seen 0.5 m beyond the table's edge: the grasp fails naming every place it tried; arm stowed."""
