@@ -119,6 +119,11 @@ class SceneObject:
         return math.pi / 2 if abs(length - width) < 0.01 else math.pi
 
     @property
+    def reach(self) -> float:
+        """How far its footprint reaches from its centre: half its diagonal (m), the circle that holds it."""
+        return 0.5 * math.hypot(self.size[0], self.size[1])
+
+    @property
     def partial(self) -> bool:
         """Seen only in part (cut by the image's border): its place, size and label are not to be trusted."""
         return bool(self.detail is not None and getattr(self.detail, "meta", {}).get("partial"))

@@ -623,24 +623,19 @@ def put(motion: Motion, navigation, gripper, held: Held, target, table: TableEst
 
 def nudged(target, held: SceneObject, objects) -> list[tuple[float, float, float]]:
     """``target``, then (if neighbours' footprints reach into the held object's there) the same pose
-    moved ``NUDGES`` straight away from them. Footprints are circles (:func:`_radius`)."""
+    moved ``NUDGES`` straight away from them. Footprints are circles (``SceneObject.reach``)."""
     at = np.asarray(target[:2], float)
     away = np.zeros(2)
     for o in objects:
         gap = at - np.asarray(o.position, float)
         apart = float(np.hypot(*gap))
-        if o.id != held.id and 1e-6 < apart < _radius(o) + _radius(held):
+        if o.id != held.id and 1e-6 < apart < o.reach + held.reach:
             away += gap / apart
     if np.hypot(*away) < 1e-6:
         return [tuple(target)]
     away /= np.hypot(*away)
     return [tuple(target)] + [(float(at[0] + d * away[0]), float(at[1] + d * away[1]), float(target[2]))
                               for d in NUDGES]
-
-
-def _radius(o: SceneObject) -> float:
-    """A footprint taken as a circle: its half diagonal (m)."""
-    return float(np.hypot(o.size[0], o.size[1])) / 2
 
 
 def put_first(motion: Motion, navigation, gripper, held: Held, targets, table: TableEstimate, objects, token,
@@ -679,9 +674,9 @@ def free_spots(table: TableEstimate, objects, held: SceneObject, near, *, count:
     For setting down an object that can go neither to its place nor back
     where it came from: anywhere free on the table beats a robot that ends
     its work holding something. Footprints are taken as circles
-    (:func:`_radius`), ``edge`` metres inside the table's edges.
+    (``SceneObject.reach``), ``edge`` metres inside the table's edges.
     """
-    r = _radius(held)
+    r = held.reach
     hx, hy = table.size[0] / 2 - edge - r, table.size[1] / 2 - edge - r
     if hx < 0 or hy < 0:
         return []
@@ -689,6 +684,6 @@ def free_spots(table: TableEstimate, objects, held: SceneObject, near, *, count:
     spots = np.column_stack([xs.ravel(), ys.ravel()])
     for o in objects:
         if o.id != held.id:
-            spots = spots[np.hypot(*(spots - o.position).T) >= r + _radius(o) + gap]
+            spots = spots[np.hypot(*(spots - o.position).T) >= r + o.reach + gap]
     order = np.argsort(np.hypot(*(spots - np.asarray(near, float)).T))
     return [(float(x), float(y), float(held.yaw)) for x, y in spots[order[:count]]]

@@ -294,7 +294,7 @@ class Perception:
                 if o.target is not None and o.confidence >= s.recall_confidence and \
                         math.dist(o.position, o.target[:2]) <= s.position_tolerance:
                     self._placed[(table, o.label)] = Sighting(observation.stamp, table, o.label,
-                                                              tuple(o.position), o.confidence, _reach(o))
+                                                              tuple(o.position), o.confidence, o.reach)
             return seen
 
     def _taken(self, observation: Observation, objects: Sequence[SceneObject], names: list[str],
@@ -317,7 +317,7 @@ class Perception:
             g = self._placed.get((table, name))
             if g is None:
                 continue
-            apart = [math.dist(o.position, g.position) > s.association + g.reach + _reach(o) for o in objects]
+            apart = [math.dist(o.position, g.position) > s.association + g.reach + o.reach for o in objects]
             if all(apart) and objects and _seen_empty(observation, objects, g.position):
                 del self._placed[(table, name)]
                 continue
@@ -332,7 +332,7 @@ class Perception:
             return
         with self._lock:
             self._placed[(table, obj.label)] = Sighting(stamp, table, obj.label, tuple(obj.target[:2]),
-                                                        obj.confidence, _reach(obj))
+                                                        obj.confidence, obj.reach)
 
     def forget(self) -> None:
         """Forget where known objects were seen (the scene or the learned names changed)."""
@@ -774,11 +774,6 @@ class Sighting:
     position: tuple[float, float]
     confidence: float
     reach: float = 0.0              # m from its centre to its footprint's corners
-
-
-def _reach(obj: SceneObject) -> float:
-    """How far an object's footprint reaches from its centre (half its diagonal), m."""
-    return 0.5 * math.hypot(obj.size[0], obj.size[1])
 
 
 def _seen_empty(observation: Observation, objects: Sequence[SceneObject], xy: tuple[float, float]) -> bool:
