@@ -12,7 +12,9 @@ from close and then from up to ``handle_sides`` other table sides until its
 handle shows (else it is turned by a guess, and an event says so). One
 recognised less surely than ``identify_below`` is first recognised again
 from close: a look-alike that a distant view took for another known object
-goes to its own place (or stays, if it is there). Otherwise: grasp it (driving to the side facing it when
+goes to its own place (or stays, if it is there); one the close look names
+as itself takes that look's confidence, so that once put at its place the
+place is remembered as a sure sighting would be. Otherwise: grasp it (driving to the side facing it when
 needed), carry it (driving to the side facing its place when needed), put
 it down there (up to 1.5 cm off it, away from a neighbour that reaches into the place: still in
 place), back off and stow the arm. When it cannot be put at its
@@ -155,11 +157,16 @@ class RestoreObject(WorkerSkill):
 
     def _identified(self, m, obj: SceneObject, token) -> SceneObject:
         """``obj`` as another known object, when a close look recognises it as that one surely and
-        more surely than the view that named it; else ``obj``."""
+        more surely than the view that named it; as itself, as surely as the close look says, when
+        that confirms its name (so that, put at its place, it is remembered there); else ``obj``."""
         seen = known_from_close(m, self.service("perception"), obj, self.table, token,
                                 min_confidence=self.params.identify_below)
-        if seen is None or seen.label == obj.label or seen.target is None or seen.confidence <= obj.confidence:
+        if seen is None or seen.target is None or seen.confidence <= obj.confidence:
             return obj
+        if seen.label == obj.label:
+            self.event(f"{obj.label} ({obj.id}) is {obj.label} from close up too (confidence {seen.confidence:.2f}, "
+                       f"against {obj.confidence:.2f})")
+            return dataclasses.replace(obj, likelihood=seen.likelihood, confidence=seen.confidence)
         self.event(f"{obj.label} ({obj.id}) is {seen.label} from close up (confidence {seen.confidence:.2f}, "
                    f"against {obj.confidence:.2f}): it goes to {seen.label}'s place", was=obj.label,
                    now=seen.label)

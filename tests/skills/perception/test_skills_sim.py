@@ -527,3 +527,36 @@ def test_a_look_alike_far_from_a_known_object_seen_at_its_place_is_not_that_obje
         assert near(look(moved), moved).label == at_place.label
     finally:
         services.close()
+
+
+def test_restore_object_confirmed_from_close_is_remembered_at_its_place(learned):
+    """A known object out of place, named unsurely (0.05) by a distant view: the close look before the grasp
+    names it as itself, surely; it takes that look's confidence, goes back to its place, and perception
+    remembers it there (an unsure name left no memory: seed 1's peach can, restored so, was thrown away
+    16 minutes later as rubbish at its own place)."""
+    from skills.restore_object import RestoreObject
+    from skills.services.manipulation import free_spots
+
+    outcome, bb, entries = run(learned, RECOGNISE)
+    assert outcome.result == "success", failures(entries)
+    this = max((o for o in bb["objects"] if o.known and not o.partial and min(o.size[:2]) < 0.07),
+               key=lambda o: o.confidence)                    # narrow enough for the gripper
+    world = learned.sim.holder.world
+    truth = min((o for o in world.ground_truth().objects if o.table_pose is not None),
+                key=lambda o: math.dist(o.table_pose[:2], this.position))
+    spot = next(s for s in free_spots(bb["table"], bb["objects"], this, this.position, count=40)
+                if math.dist(s[:2], this.target[:2]) > 0.08)
+    learned.sim.move(truth.name, at=spot[:2], yaw=float(truth.table_pose[2]), table="table")
+    unsure = replace(this, position=spot[:2], confidence=0.05, in_place=False)
+    objects = [unsure if o.id == this.id else o for o in bb["objects"]]
+    learned.perception._placed.clear()
+    outcome, after, entries = run_skills(learned, BLACKBOARD + "root:\n  restore_object\n",
+                                         {**skills(), "restore_object": RestoreObject},
+                                         blackboard={"object": unsure, "objects": objects, "table": bb["table"]})
+    assert outcome.result == "success", failures(entries)
+    events = [e["message"] for e in entries if e["kind"] == "event"]
+    assert any(m.startswith(f"{this.label} ({this.id}) is {this.label} from close up too") for m in events), events
+    assert after["object"].label == this.label and after["object"].confidence >= 0.3
+    x, y, _ = next(o for o in world.ground_truth().objects if o.name == truth.name).table_pose
+    assert math.dist((x, y), this.target[:2]) < 0.03
+    assert (bb["table"].name, this.label) in learned.perception._placed
