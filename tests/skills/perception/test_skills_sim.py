@@ -532,8 +532,8 @@ def test_a_look_alike_far_from_a_known_object_seen_at_its_place_is_not_that_obje
 def test_restore_object_confirmed_from_close_is_remembered_at_its_place(learned):
     """A known object out of place, named unsurely (0.05) by a distant view: the close look before the grasp
     names it as itself, surely; it takes that look's confidence, goes back to its place, and perception
-    remembers it there (an unsure name left no memory: seed 1's peach can, restored so, was thrown away
-    16 minutes later as rubbish at its own place)."""
+    remembers it there (with the unsure name it left no memory, and a later view that took it for
+    rubbish at its own place would have had it thrown away)."""
     from skills.restore_object import RestoreObject
     from skills.services.manipulation import free_spots
 
