@@ -28,8 +28,10 @@ servos), for a few episodes.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import multiprocessing
+import signal
 import sys
 import tempfile
 import time
@@ -152,6 +154,11 @@ def summary(episodes: list[dict]) -> dict:
             "weighings_changing_the_bin": sum("NIR said" in w["message"] for w in weighed)}
 
 
+def _die_with_parent() -> None:
+    """An episode's process ends when the benchmark does (killed, it left them running for an hour)."""
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)           # PR_SET_PDEATHSIG (Linux)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--episodes", type=int, default=50)
@@ -173,7 +180,7 @@ def main(argv=None) -> int:
           f"verdict  problems", flush=True)
     with tempfile.TemporaryDirectory(prefix="tablebot-cleaning-") as tmp, \
             ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn"),
-                                max_tasks_per_child=1) as pool:
+                                max_tasks_per_child=1, initializer=_die_with_parent) as pool:
         runs = [pool.submit(episode, args.seed + k, args.robot, args.timing, args.rounds, Path(tmp), args.records)
                 for k in range(n)]
         for run in runs:
