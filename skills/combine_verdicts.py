@@ -25,19 +25,24 @@ class CombineVerdicts(Skill):
     no surer than it was; only with none is it unknown (its other look's
     verdict, else confidence 0). Throwing a known object away cannot be
     undone; one put at a wrong place is put right by the close look that an
-    unsure restore starts with.
+    unsure restore starts with. So the other look's "rubbish" replaces a
+    known name only when surer by ``rubbish_margin`` (seed 25: a black jar,
+    named 0.37 sure in one look and rubbish 0.43 sure in the other, was
+    thrown away).
     """
 
     class Params(Skill.Params):
         within: float = 0.05
         """Metres between an object's positions in the two looks for it to be the same one."""
+        rubbish_margin: float = 0.2
+        """How much surer than a known name the other look's "rubbish" must be to replace it."""
 
     inputs = {"objects": list[SceneObject], "other": list[SceneObject]}
     outputs = {"objects": list[SceneObject]}
 
     def update(self) -> Status:
         objects = self.read("objects")
-        combined = combine(objects, self.read("other"), self.params.within)
+        combined = combine(objects, self.read("other"), self.params.within, self.params.rubbish_margin)
         changed = [f"{o.id} {o.label or 'rubbish'} ({o.confidence:.2f}, was {_said(p)})"
                    for o, p in zip(combined, objects) if (o.label, o.confidence) != (p.label, p.confidence)]
         self.write("objects", combined)
@@ -46,14 +51,21 @@ class CombineVerdicts(Skill):
         return Status.SUCCESS
 
 
-def combine(objects: list[SceneObject], other: list[SceneObject], within: float) -> list[SceneObject]:
+def combine(objects: list[SceneObject], other: list[SceneObject], within: float,
+            rubbish_margin: float = 0.0) -> list[SceneObject]:
     """``objects`` with ``other``'s verdicts where surer (see :class:`CombineVerdicts`)."""
     def seen_again(o: SceneObject) -> SceneObject | None:
         near = min(other, key=lambda p: math.dist(p.position, o.position), default=None)
         return near if near is not None and math.dist(near.position, o.position) <= within else None
 
+    def surer(a: SceneObject | None, o: SceneObject) -> bool:
+        if a is None:
+            return False
+        margin = rubbish_margin if o.known and not a.known else 0.0     # a known name taken for rubbish
+        return a.confidence > o.confidence + margin
+
     again = [seen_again(o) for o in objects]
-    out = [_verdict_of(o, a) if a is not None and a.confidence > o.confidence else o for o, a in zip(objects, again)]
+    out = [_verdict_of(o, a) if surer(a, o) else o for o, a in zip(objects, again)]
     for label in {o.label for o in out if o.label}:
         holders = sorted((i for i, o in enumerate(out) if o.label == label), key=lambda i: -out[i].confidence)
         winner = objects[holders[0]]

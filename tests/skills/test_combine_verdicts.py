@@ -50,3 +50,18 @@ def test_an_object_whose_name_a_surer_one_took_takes_the_name_that_one_gave_up()
     jar, flask = combine(first, closer, 0.05)
     assert (flask.label, flask.confidence) == ("flask", 0.5)
     assert (jar.label, jar.confidence, jar.target) == ("jar", 0.0, (0.1, 0.1, 0.0))
+
+
+def test_rubbish_replaces_a_known_name_only_when_surer_by_the_margin():
+    # seed 25: a black jar, 0.37 sure in the first look, taken for rubbish 0.43 sure by the other: kept
+    first = [obj("obj1", (0.10, 0.20), "jar", 0.37, (0.1, 0.2, 0.0))]
+    jar, = combine(first, [obj("obj5", (0.11, 0.20), None, 0.43)], 0.05, rubbish_margin=0.2)
+    assert (jar.label, jar.confidence, jar.target) == ("jar", 0.37, (0.1, 0.2, 0.0))
+    gone, = combine(first, [obj("obj5", (0.11, 0.20), None, 0.6)], 0.05, rubbish_margin=0.2)
+    assert gone.label is None and gone.confidence == 0.6
+    # another known name needs no margin, nor does a name for what the first look took for rubbish
+    can, = combine(first, [obj("obj5", (0.11, 0.20), "can", 0.43, (0.3, 0.2, 0.0))], 0.05, rubbish_margin=0.2)
+    assert can.label == "can"
+    named, = combine([obj("obj1", (0.10, 0.20), None, 0.37)], [obj("obj5", (0.11, 0.20), "jar", 0.43)], 0.05,
+                     rubbish_margin=0.2)
+    assert named.label == "jar"
