@@ -54,7 +54,7 @@ def grade(tidy: dict, now: dict, *, position_tolerance: float = 0.03, yaw_tolera
             known.append(f"{o['name']}: {where}")
             continue
         error = math.dist(seen["position"][:2], o["position"][:2])
-        turn = _yaw_error(item(o["item"]), seen["table_pose"][2], o["table_pose"][2])
+        turn = yaw_error(item(o["item"]), seen["table_pose"][2], o["table_pose"][2])
         if error > position_tolerance or turn > yaw_tolerance:
             known.append(f"{o['name']}: {error * 100:.1f} cm, {math.degrees(turn):.0f} deg from its place")
     rubbish: list[str] = []
@@ -84,7 +84,9 @@ def _left(now: dict) -> str:
     return "; left: " + ", ".join(f"{kind} {share * 100:.0f} %" for share, kind in left) if left else ""
 
 
-def _yaw_error(spec, a: float, b: float) -> float:
+def yaw_error(spec, a: float, b: float) -> float:
+    """|a - b| (rad) as the grade counts it: modulo the turn that leaves catalogue item ``spec`` looking
+    the same (a round one any, a box half a turn, a square box a quarter, anything else a whole one)."""
     if spec.shape in ROUND:
         return 0.0
     if spec.shape == "box":

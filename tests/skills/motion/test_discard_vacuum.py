@@ -13,7 +13,7 @@ import pytest
 from motion_stage import (bins_in_table_frame, debris_left, debris_regions, failures, memorise_table, run,
                           scene_objects, stowed, table_estimate, truth_object, work_on, world)
 from hardware.sim import catalogue
-from hardware.sim.grade import _yaw_error
+from hardware.sim.grade import yaw_error
 from hardware.sim.mass import mass
 from skills.robots.sim import lockstep
 
@@ -128,6 +128,6 @@ def test_vacuum_regions_sets_what_is_in_the_way_aside_and_puts_it_back(robot):
     assert moved
     for name, (x, y, yaw) in before.items():
         ax, ay, ayaw = after[name]
-        turn = _yaw_error(items[name], ayaw, yaw)             # as the grade counts it: a bottle's yaw does not
+        turn = yaw_error(items[name], ayaw, yaw)             # as the grade counts it: a bottle's yaw does not
         assert math.hypot(ax - x, ay - y) < 0.02 and math.degrees(turn) < 10.0, (name, before[name], after[name])
     assert robot.sim.truth()["held"] is None and not robot.vacuum.suction() and stowed(robot)
