@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 from executive import Skill, Status
@@ -11,13 +12,18 @@ from skills.types import SceneObject
 
 class CombineVerdicts(Skill):
     """Each of ``objects`` (one look), with the verdict a second look (``other``) gave the same object
-    when that verdict is surer.
+    when that verdict is surer; and the second look's objects that the first did not show.
 
     A look from closer that is unsure of one object is still surer of others
     (it knew a tea can the first look took for rubbish, which was thrown
     away), yet may not show every object the first look did: so the first
     look's objects stay, with their geometry and masks, and only the label,
-    its confidence and the place verdict come from the other look. The same
+    its confidence and the place verdict come from the other look. It may
+    show objects the first did not, too (the first look saw part of the
+    table): those it shows apart from every object of the first look (their
+    footprints' circles do not meet), under no label the first look's
+    objects hold, are added, numbered on after them (seed 40's wool ball, seen
+    by the closer look alone, was dropped and left on the table). The same
     object is the nearest one within ``within``. Each learned object is on
     the table once: when two objects end up with one label, the surer keeps
     it and the other takes a known name still free: the other look's on it,
@@ -45,9 +51,12 @@ class CombineVerdicts(Skill):
         combined = combine(objects, self.read("other"), self.params.within, self.params.rubbish_margin)
         changed = [f"{o.id} {o.label or 'rubbish'} ({o.confidence:.2f}, was {_said(p)})"
                    for o, p in zip(combined, objects) if (o.label, o.confidence) != (p.label, p.confidence)]
+        added = [f"{o.id} {o.label or 'rubbish'} ({o.confidence:.2f})" for o in combined[len(objects):]]
         self.write("objects", combined)
         if changed:
             self.event("surer from the other look: " + ", ".join(changed))
+        if added:
+            self.event("seen in the other look only: " + ", ".join(added))
         return Status.SUCCESS
 
 
@@ -80,6 +89,22 @@ def combine(objects: list[SceneObject], other: list[SceneObject], within: float,
                 next((v for v in choices if v.label is None), None)
             out[i] = _verdict_of(objects[i], free) if free is not None else dataclasses.replace(
                 objects[i], label=None, confidence=0.0, target=None, target_period=None, in_place=None)
+    return out + only_in(other, out)
+
+
+def only_in(other: list[SceneObject], objects: list[SceneObject]) -> list[SceneObject]:
+    """The objects of ``other`` that stand apart from every one of ``objects`` (their footprints'
+    circles do not meet) and carry no label one of those holds, numbered on after them."""
+    held = {o.label for o in objects if o.label}
+    numbers = [int(o.id[3:]) for o in objects if o.id.startswith("obj") and o.id[3:].isdigit()]
+    ids = itertools.count(max(numbers, default=0) + 1)
+    out = []
+    for p in other:
+        if (p.label is not None and p.label in held) or \
+                any(math.dist(p.position, o.position) <= p.reach + o.reach for o in objects):
+            continue
+        out.append(dataclasses.replace(p, id=f"obj{next(ids)}"))
+        held.add(p.label)
     return out
 
 

@@ -7,8 +7,9 @@ doc: >
   it is sure. If it is unsure too, go on with the first look's objects (the
   closer view may not show every object the first one did: one at a near
   corner is out of it), each with the closer look's verdict where that is
-  surer (it may know a can the first look took for rubbish); the round's
-  verification catches a wrong one.
+  surer (it may know a can the first look took for rubbish), and the closer
+  look's objects that the first did not show; the round's verification
+  catches a wrong one.
 
 params:
   table: {type: str, default: table}

@@ -20,8 +20,9 @@ def test_the_surer_verdict_on_the_same_object_is_taken_with_the_first_looks_geom
     assert (can.id, can.position, can.label, can.confidence, can.target) == ("obj1", (0.10, 0.20), "can", 0.6,
                                                                              (0.3, 0.2, 0.0))
     assert plate == first[1]                                   # the closer look was less sure of it
-    # too far apart to be the same object: nothing taken
-    assert combine(first, [replace(closer[0], position=(0.20, 0.20))], 0.05) == first
+    # too far apart to be the same object: nothing taken; standing apart, it is another object, added
+    apart = combine(first, [replace(closer[0], position=(0.20, 0.20))], 0.05)
+    assert apart[:2] == first and (apart[2].id, apart[2].position, apart[2].label) == ("obj3", (0.20, 0.20), "can")
 
 
 def test_a_label_taken_twice_stays_with_the_surer_object():
@@ -65,3 +66,18 @@ def test_rubbish_replaces_a_known_name_only_when_surer_by_the_margin():
     named, = combine([obj("obj1", (0.10, 0.20), None, 0.37)], [obj("obj5", (0.11, 0.20), "jar", 0.43)], 0.05,
                      rubbish_margin=0.2)
     assert named.label == "jar"
+
+
+def test_objects_only_the_other_look_shows_are_added_numbered_on_after_the_first_looks():
+    # seed 40: the first look saw part of the table; the closer one a wool ball beyond it too
+    first = [obj("obj1", (0.10, 0.20), "can", 0.9, (0.1, 0.2, 0.0)), obj("obj2", (-0.30, 0.10), None, 0.0)]
+    closer = [obj("obj1", (0.11, 0.20), "can", 0.95, (0.1, 0.2, 0.0)),
+              obj("obj2", (0.40, -0.20), None, 1.0),                       # only here: added
+              obj("obj3", (-0.25, 0.10), None, 0.5),                       # beside obj2's footprint: the same one
+              obj("obj4", (0.40, 0.30), "can", 0.4, (0.1, 0.2, 0.0)),      # the first look's can elsewhere: not added
+              obj("obj5", (-0.40, -0.30), "jar", 0.6, (0.2, 0.1, 0.0))]    # a known one only here: added
+    out = combine(first, closer, 0.05)
+    assert [o.id for o in out] == ["obj1", "obj2", "obj3", "obj4"]
+    assert [(o.position, o.label) for o in out[2:]] == [((0.40, -0.20), None), ((-0.40, -0.30), "jar")]
+    assert out[3].target == (0.2, 0.1, 0.0) and out[3].confidence == 0.6
+    assert len({o.label for o in out if o.label}) == sum(o.known for o in out)     # each label once
