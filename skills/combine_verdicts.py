@@ -104,7 +104,8 @@ def only_in(other: list[SceneObject], objects: list[SceneObject]) -> list[SceneO
                 any(math.dist(p.position, o.position) <= p.reach + o.reach for o in objects):
             continue
         out.append(dataclasses.replace(p, id=f"obj{next(ids)}"))
-        held.add(p.label)
+        if p.label is not None:
+            held.add(p.label)
     return out
 
 
