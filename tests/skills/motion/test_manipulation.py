@@ -312,6 +312,19 @@ def test_restore_object_stands_back_for_a_box_at_the_edge_it_docks_at(robot):
     assert gap < 0.03 and folded(turn, 90.0) < 15.0, (gap, turn)
 
 
+def lift_and_put_elsewhere(robot, bb: dict, name: str) -> None:
+    """Grasp ``bb``'s object ``name``, put it at (-0.40, 0.30), back off: it must stand there, nothing held."""
+    outcome, _, entries = run(robot, """
+  sequence:
+    - grasp: {look_again: false}
+    - place: {at: [-0.40, 0.30, 0.0]}
+    - retreat
+""", blackboard=bb)
+    assert outcome.result == "success", failures(entries)
+    gap, _ = pose_error(robot, name, (-0.40, 0.30, 0.0))
+    assert gap < 0.03 and robot.sim.truth()["held"] is None
+
+
 def test_an_object_touching_a_neighbour_is_lifted_past_it(robot):
     """A jar standing against a cube, both seen 1.2 cm wide as perception sees them (their footprints then
     overlap): the grasp lifts the jar all the same, and it is set down elsewhere."""
@@ -323,15 +336,7 @@ def test_an_object_touching_a_neighbour_is_lifted_past_it(robot):
     wide = lambda o: dataclasses.replace(o, size=(o.size[0] + 0.012, o.size[1] + 0.012, o.size[2]))  # noqa: E731
     bb["objects"] = [wide(o) for o in bb["objects"]]
     bb["object"] = wide(bb["object"])
-    outcome, bb, entries = run(robot, """
-  sequence:
-    - grasp: {look_again: false}
-    - place: {at: [-0.40, 0.30, 0.0]}
-    - retreat
-""", blackboard=bb)
-    assert outcome.result == "success", failures(entries)
-    gap, _ = pose_error(robot, "black_jar", (-0.40, 0.30, 0.0))
-    assert gap < 0.03 and robot.sim.truth()["held"] is None
+    lift_and_put_elsewhere(robot, bb, "black_jar")
 
 
 def test_an_object_whose_seen_corner_nearly_meets_a_neighbours_is_lifted_past_it(robot):
@@ -349,15 +354,7 @@ def test_an_object_whose_seen_corner_nearly_meets_a_neighbours_is_lifted_past_it
                                                     yaw=math.pi / 4)}
     bb["objects"] = [turned.get(o.id, o) for o in bb["objects"]]
     bb["object"] = turned[bb["object"].id]
-    outcome, bb, entries = run(robot, """
-  sequence:
-    - grasp: {look_again: false}
-    - place: {at: [-0.40, 0.30, 0.0]}
-    - retreat
-""", blackboard=bb)
-    assert outcome.result == "success", failures(entries)
-    gap, _ = pose_error(robot, "black_jar", (-0.40, 0.30, 0.0))
-    assert gap < 0.03 and robot.sim.truth()["held"] is None
+    lift_and_put_elsewhere(robot, bb, "black_jar")
     assert pose_error(robot, "blue_block", (-0.32, apart, 0.0))[0] < 0.005          # the cube was not pushed
 
 

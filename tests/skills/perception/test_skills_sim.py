@@ -442,6 +442,17 @@ def test_discard_keeps_a_known_object_a_close_look_recognises_and_hands_it_back_
     assert learned.sim.truth()["held"] is None
 
 
+def restored(services, obj, objects, table) -> tuple[dict, list[str]]:
+    """Run restore_object on ``obj``; it must succeed. The blackboard after, and the events."""
+    from skills.restore_object import RestoreObject
+
+    outcome, after, entries = run_skills(services, BLACKBOARD + "root:\n  restore_object\n",
+                                         {**skills(), "restore_object": RestoreObject},
+                                         blackboard={"object": obj, "objects": objects, "table": table})
+    assert outcome.result == "success", failures(entries)
+    return after, [e["message"] for e in entries if e["kind"] == "event"]
+
+
 def test_restore_object_recognises_an_unsure_object_from_close_and_leaves_a_look_alike_at_its_own_place(learned):
     """A known object a distant view named, unsurely, as another known one (look-alikes swap labels): the close
     look before anything moves recognises it as itself, at its own place, so it is left there and ``object``
@@ -455,13 +466,7 @@ def test_restore_object_recognises_an_unsure_object_from_close_and_leaves_a_look
     objects = [as_other if o.id == this.id else o for o in bb["objects"]]
     world = learned.sim.holder.world
     before = {o.name: o.pose.copy() for o in world.ground_truth().objects}
-    from skills.restore_object import RestoreObject
-
-    outcome, after, entries = run_skills(learned, BLACKBOARD + "root:\n  restore_object\n",
-                                         {**skills(), "restore_object": RestoreObject},
-                                         blackboard={"object": as_other, "objects": objects, "table": bb["table"]})
-    assert outcome.result == "success", failures(entries)
-    events = [e["message"] for e in entries if e["kind"] == "event"]
+    after, events = restored(learned, as_other, objects, bb["table"])
     assert any(m.startswith(f"{other.label} ({this.id}) is {this.label} from close up") for m in events), events
     assert (after["object"].label, after["object"].target) == (this.label, this.target)
     assert [o for o in after["objects"] if o.id == this.id] == [after["object"]]
@@ -534,7 +539,6 @@ def test_restore_object_confirmed_from_close_is_remembered_at_its_place(learned)
     names it as itself, surely; it takes that look's confidence, goes back to its place, and perception
     remembers it there (with the unsure name it left no memory, and a later view that took it for
     rubbish at its own place would have had it thrown away)."""
-    from skills.restore_object import RestoreObject
     from skills.services.manipulation import free_spots
 
     outcome, bb, entries = run(learned, RECOGNISE)
@@ -550,11 +554,7 @@ def test_restore_object_confirmed_from_close_is_remembered_at_its_place(learned)
     unsure = replace(this, position=spot[:2], confidence=0.05, in_place=False)
     objects = [unsure if o.id == this.id else o for o in bb["objects"]]
     learned.perception._placed.clear()
-    outcome, after, entries = run_skills(learned, BLACKBOARD + "root:\n  restore_object\n",
-                                         {**skills(), "restore_object": RestoreObject},
-                                         blackboard={"object": unsure, "objects": objects, "table": bb["table"]})
-    assert outcome.result == "success", failures(entries)
-    events = [e["message"] for e in entries if e["kind"] == "event"]
+    after, events = restored(learned, unsure, objects, bb["table"])
     assert any(m.startswith(f"{this.label} ({this.id}) is {this.label} from close up too") for m in events), events
     assert after["object"].label == this.label and after["object"].confidence >= 0.3
     x, y, _ = next(o for o in world.ground_truth().objects if o.name == truth.name).table_pose
