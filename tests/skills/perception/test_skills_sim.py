@@ -8,7 +8,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hardware.sim.poses import se2
 from scenes import BLACKBOARD, drive_to, failures, run, run_skills, skills, world_T_map
 from skills.robots.sim import lockstep
 
