@@ -36,6 +36,7 @@ import random
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -146,30 +147,38 @@ class Rig:
         self.omega = omega
         self.emulator, port = emulator(500, 1_000_000)          # the servo map's bus
         self.endpoint = free_endpoint()
+        # logs to files, not pipes: a pipe nobody reads fills up and blocks the process writing to it
+        self.node_log = tempfile.TemporaryFile("w+")
         self.node = subprocess.Popen([PY, "-m", "hardware.cli", "hw", "serve", "--port", port,
                                       "--listen", self.endpoint], cwd=ROOT,
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                     stdout=subprocess.DEVNULL, stderr=self.node_log, text=True)
         self.robot = connect(connect=[self.endpoint], timeout=5.0)
         try:
             self.robot.link.wait_alive("hw", 20.0)
-        except Exception:
+        except Exception as exc:
+            self.node_log.seek(0)
+            why = self.node_log.read()
             self.close()
-            raise
+            raise RuntimeError(f"the node did not come up ({exc}):\n{why}") from exc
         self.watch = Watch(self.robot)
 
     def streamer(self) -> subprocess.Popen:
+        log = tempfile.TemporaryFile("w+")
         proc = subprocess.Popen([PY, "-c", STREAMER, self.endpoint, str(self.omega)], cwd=ROOT,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                stdout=subprocess.PIPE, stderr=log, text=True)
         line = proc.stdout.readline().strip()
         if line != "streaming":
             proc.kill()
-            raise RuntimeError(f"the streaming client did not start:\n{proc.stderr.read()}")
+            proc.wait()
+            log.seek(0)
+            raise RuntimeError(f"the streaming client did not start:\n{log.read()}")
         return proc
 
     def close(self) -> None:
         self.robot.close()
         stop(self.node)
         stop(self.emulator)
+        self.node_log.close()
 
 
 def estops(rig: Rig, count: int, rng: random.Random) -> list[dict]:
