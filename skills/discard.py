@@ -7,7 +7,11 @@ that recognises it as a known object (a distant view may not) keeps it on
 the table, and the skill fails saying so; unless another object on the table
 already carries that label, ``objects`` then gets it as that known object (its
 label, memorised place and confidence from the close look), for the known
-objects' pass to put back. The skill grasps it (driving to the side
+objects' pass to put back. When another one does (a twin), the head looks at
+that one from close too, and the two close looks decide which of them is the
+known object (:func:`settle_twin`): the item is thrown away, or it becomes the
+known object and the twin what its own close look saw, or, too close to call,
+both stay for another look. The skill grasps it (driving to the side
 facing it when needed), stows the arm with it and weighs it there
 (``weigh``: the servos' currents against the empty hand's at the same pose,
 :mod:`skills.services.weighing`); the weight for the object's size is
@@ -31,7 +35,7 @@ from executive import Status
 from skills._worker import WorkerSkill
 from perception.material import BURNABLE
 from skills.services import weighing
-from skills.services.manipulation import CLOSE_FORCE, drop, fetch, known_from_close
+from skills.services.manipulation import CLOSE_FORCE, drop, fetch, identified_close, known_from_close
 from skills.services.motion import MotionError
 from skills.services.perception import PerceptionError
 from skills.types import SceneObject, TableEstimate
@@ -50,6 +54,9 @@ class Discard(WorkerSkill):
         known_confidence: float = 0.2
         """A close look that recognises the object as known with at least this confidence keeps it
         on the table (the skill fails); 1.0: never look."""
+        twin_margin: float = 0.1
+        """When another object carries the label the close look gives, the likelihood (0-1) by which
+        one close look must beat the other's to settle which of the two is the known object."""
         weigh: bool = True
         """Weigh the object in the hand and let its weight for its size correct the NIR's bin."""
 
@@ -61,7 +68,7 @@ class Discard(WorkerSkill):
 
     def start(self) -> None:
         self.obj, self.table, self.objects = self.read("object"), self.read("table"), self.read("objects")
-        self.known: SceneObject | None = None
+        self.known: list[SceneObject] = []        # as close looks saw them, when it keeps the object
         super().start()
 
     def work(self, token) -> str:
@@ -118,15 +125,33 @@ class Discard(WorkerSkill):
             return
         twin = twin_of(seen, obj, self.objects)
         said = f"{obj.id} looks like the known {seen.label} from close up (confidence {seen.confidence:.2f})"
-        if twin is not None:
-            raise MotionError(f"{said}, but {twin.id} on the table was taken for {seen.label}: not thrown away; "
-                              f"observe both again", final=True)
-        self.known = dataclasses.replace(seen, id=obj.id)
-        raise MotionError(f"{said}: not thrown away; it is put back with the known objects", final=True)
+        if twin is None:
+            self.known = [dataclasses.replace(seen, id=obj.id)]
+            raise MotionError(f"{said}: not thrown away; it is put back with the known objects", final=True)
+        self._settle(m, obj, seen, twin, said, token)
+
+    def _settle(self, m, obj: SceneObject, seen: SceneObject, twin: SceneObject, said: str, token) -> None:
+        """Look at the ``twin`` from close too; return if ``obj`` is rubbish after all, else fail saying why."""
+        theirs = identified_close(m, self.service("perception"), twin, self.table, token)
+        verdict = settle_twin(seen, theirs, self.params.twin_margin, self.params.known_confidence)
+        compared = f"{seen.likelihood:.2f} against {twin.id}'s {_likelihood(theirs, seen.label)}"
+        if verdict == "twin":
+            self.event(f"{said}, but {twin.id} on the table looks more like it from close up ({compared}): "
+                       f"thrown away")
+            return
+        if verdict == "this":
+            self.known = [dataclasses.replace(seen, id=obj.id), _not_labelled(dataclasses.replace(theirs, id=twin.id),
+                                                                              seen.label)]
+            raise MotionError(f"{said}, more than {twin.id} on the table, taken for it ({compared}): not thrown "
+                              f"away; it is put back with the known objects, and {twin.id} is "
+                              f"{theirs.label or 'rubbish'}", final=True)
+        raise MotionError(f"{said}, but {twin.id} on the table was taken for {seen.label} ({compared}): "
+                          f"not thrown away; observe both again", final=True)
 
     def failed(self, error: Exception) -> None:
-        if self.known is not None:
-            self.write("objects", [self.known if o.id == self.known.id else o for o in self.objects])
+        if self.known:
+            seen = {o.id: o for o in self.known}
+            self.write("objects", [seen.get(o.id, o) for o in self.objects])
 
     def _weighed(self, m, obj: SceneObject, kind: str, token) -> str:
         """The bin after weighing: the NIR posteriors times the weight's likelihood for the object's size."""
@@ -157,9 +182,45 @@ def twin_of(seen: SceneObject, obj: SceneObject, objects: list[SceneObject]) -> 
     """The other object in ``objects`` that carries the label a close look gave rubbish ``obj``, if any.
 
     With none, ``obj`` is that known object. With one, one of the two
-    recognitions is wrong, and neither is thrown away on that. (Overruling the
-    close look when the twin stood at the label's place, recognised more
-    surely, threw a known brick away in both runs of the seed where it came
-    into play.)
+    recognitions is wrong: :func:`settle_twin` decides which.
     """
     return next((o for o in objects if o.label == seen.label and o.id != obj.id), None)
+
+
+def settle_twin(mine: SceneObject, theirs: SceneObject | None, margin: float, min_confidence: float) -> str:
+    """Which of two objects is the known one both were taken for, from a close look at each.
+
+    ``mine``: the rubbish item's close look (labelled); ``theirs``: the
+    twin's, None if that look did not find it (or not whole: undecided).
+    "twin": the twin looks more like the label by ``margin`` (likelihood):
+    the item is rubbish. "this": the item looks more like it by ``margin``,
+    or the twin's close look surely (``min_confidence``) names it otherwise.
+    "undecided": neither; nothing is thrown on a coin toss. The twin's first,
+    distant verdict is no judge: trusting it threw known objects away (a
+    brick, twice); two close looks from where the base stands are alike.
+    """
+    if theirs is None or theirs.partial:
+        return "undecided"
+    if theirs.label != mine.label:
+        return "this" if theirs.confidence >= min_confidence else "undecided"
+    if theirs.likelihood >= mine.likelihood + margin:
+        return "twin"
+    if mine.likelihood >= theirs.likelihood + margin:
+        return "this"
+    return "undecided"
+
+
+def _not_labelled(seen: SceneObject, label: str) -> SceneObject:
+    """The twin as its close look saw it, but not as ``label``: the item has that name now."""
+    if seen.label != label:
+        return seen
+    return dataclasses.replace(seen, label=None, confidence=0.0, target=None, target_period=None, in_place=None)
+
+
+def _likelihood(seen: SceneObject | None, label: str) -> str:
+    """The twin's close look, for a message."""
+    if seen is None:
+        return "not found when looked at"
+    if seen.label != label:
+        return f"seen as {seen.label or 'rubbish'} ({seen.confidence:.2f} sure)"
+    return f"{seen.likelihood:.2f}"

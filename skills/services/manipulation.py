@@ -499,14 +499,20 @@ def known_from_close(motion: Motion, perception, obj: SceneObject, table: TableE
     take one for rubbish, so before a discard the head looks at it and the
     view is recognised again. None: it is rubbish, or nothing was ever learned.
     """
-    try:
-        seen = perception.identify(_close_look(motion, perception, obj, table, token), obj, table.name,
-                                   within=LOOK_WITHIN)
-    except PerceptionError:             # nothing was ever learned: nothing known to keep
-        return None
+    seen = identified_close(motion, perception, obj, table, token)
     if seen is not None and seen.label is not None and seen.confidence >= min_confidence:
         return seen
     return None
+
+
+def identified_close(motion: Motion, perception, obj: SceneObject, table: TableEstimate, token) -> SceneObject | None:
+    """``obj`` found within ``LOOK_WITHIN`` by a fresh look with the head aimed at it, and recognised there
+    (its label None if that look takes it for rubbish); None if not found or nothing was ever learned."""
+    try:
+        return perception.identify(_close_look(motion, perception, obj, table, token), obj, table.name,
+                                   within=LOOK_WITHIN)
+    except PerceptionError:             # nothing was ever learned: nothing to recognise it as
+        return None
 
 
 class Reach:

@@ -1,8 +1,9 @@
-"""discard's reading of the close look it takes before a throw (``skills.discard.twin_of``)."""
+"""discard's reading of the close looks it takes before a throw (``skills.discard.twin_of``, ``settle_twin``)."""
 
 from dataclasses import replace
+from types import SimpleNamespace
 
-from skills.discard import twin_of
+from skills.discard import settle_twin, twin_of
 from skills.types import SceneObject
 
 RUBBISH = SceneObject("obj3", (0.2, -0.1), 0.0, (0.07, 0.07, 0.1), "cylinder")
@@ -22,3 +23,24 @@ def test_a_label_another_object_carries_leaves_both_in_doubt_wherever_that_one_s
     for in_place, confidence in ((True, 0.8), (True, 0.3), (False, 0.8)):
         twin = _other("grey_can", in_place, confidence)
         assert twin_of(SEEN, RUBBISH, [RUBBISH, twin]) == twin
+
+
+def _look(label, likelihood, confidence=0.6):
+    return replace(RUBBISH, label=label, likelihood=likelihood, confidence=confidence)
+
+
+def test_two_close_looks_settle_which_of_two_look_alikes_is_the_known_object():
+    mine = _look("grey_can", 0.40)
+    assert settle_twin(mine, _look("grey_can", 0.70), 0.1, 0.2) == "twin"      # the twin is the can: throw
+    assert settle_twin(mine, _look("grey_can", 0.25), 0.1, 0.2) == "this"      # this is the can
+    assert settle_twin(mine, _look("grey_can", 0.45), 0.1, 0.2) == "undecided"  # a coin toss: throw nothing
+    assert settle_twin(mine, _look("red_cup", 0.8), 0.1, 0.2) == "this"        # the twin is another object
+    assert settle_twin(mine, _look(None, 0.0, confidence=0.9), 0.1, 0.2) == "this"   # ... or rubbish
+    assert settle_twin(mine, _look(None, 0.0, confidence=0.05), 0.1, 0.2) == "undecided"
+
+
+def test_a_twin_not_found_or_cut_by_the_border_from_close_settles_nothing():
+    mine = _look("grey_can", 0.40)
+    assert settle_twin(mine, None, 0.1, 0.2) == "undecided"
+    cut = replace(_look("grey_can", 0.05), detail=SimpleNamespace(meta={"partial": True}))
+    assert settle_twin(mine, cut, 0.1, 0.2) == "undecided"
