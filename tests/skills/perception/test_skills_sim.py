@@ -415,30 +415,55 @@ def test_discard_keeps_a_known_object_a_close_look_recognises_and_hands_it_back_
     as_rubbish = replace(known, label=None, target=None, in_place=None, confidence=0.0, material="paper",
                          burnable=True)
     objects = [as_rubbish if o.id == known.id else o for o in bb["objects"]]
-    world = learned.sim.holder.world
-    table_T_world = np.linalg.inv(world.table_frame(world.scene.tables[0].name))
-    bins = {b.spec.accepts: [round(float(v), 2) for v in (table_T_world @ [*b.position, 0.72, 1.0])[:2]]
-            for b in world.scene.bins}
-    before = {o.name: o.pose.copy() for o in world.ground_truth().objects}
-    from skills.discard import Discard
-    from skills.teach_bins import TeachBins
-
-    outcome, after, entries = run_skills(learned, BLACKBOARD + "  bin: str\n" + f"""root:
-  sequence:
-    - teach_bins: {{burnable: {bins['burnable']}, unburnable: {bins['unburnable']}}}
-    - discard: {{weigh: false}}
-""", {**skills(), "teach_bins": TeachBins, "discard": Discard},
-        blackboard={"object": as_rubbish, "objects": objects, "table": bb["table"]})
-    assert outcome.result == "failure"
-    (reason,) = failures(entries)
+    reason, after = _kept_by_discard(learned, as_rubbish, objects, bb["table"])
     assert f"looks like the known {known.label} from close up" in reason and "put back with the known" in reason
     back = next(o for o in after["objects"] if o.id == known.id)
     assert (back.label, back.target) == (known.label, known.target)
     assert math.dist(back.position, known.position) < 0.03
     assert [o.id for o in after["objects"]] == [o.id for o in objects]
+
+
+def test_discard_settles_a_twin_by_a_close_look_at_it_too(learned):
+    """A known object passed to discard as rubbish while another object carries its name (a distant view
+    swapped them): the close look at that twin sees it as itself, so the item is the known object and the
+    twin gets its own name back; nothing is thrown and nothing moves."""
+    outcome, bb, entries = run(learned, RECOGNISE)
+    assert outcome.result == "success", failures(entries)
+    sure = sorted((o for o in bb["objects"] if o.known and not o.partial), key=lambda o: -o.confidence)
+    known, other = sure[0], sure[1]
+    as_rubbish = replace(known, label=None, target=None, in_place=None, confidence=0.0, material="paper",
+                         burnable=True)
+    twin = replace(other, label=known.label, target=known.target, in_place=False)
+    objects = [{known.id: as_rubbish, other.id: twin}.get(o.id, o) for o in bb["objects"]]
+    reason, after = _kept_by_discard(learned, as_rubbish, objects, bb["table"])
+    assert f"more than {other.id} on the table, taken for it" in reason and f"{other.id} is {other.label}" in reason
+    labels = {o.id: (o.label, o.target) for o in after["objects"]}
+    assert labels[known.id] == (known.label, known.target) and labels[other.id] == (other.label, other.target)
+
+
+def _kept_by_discard(services, obj, objects, table) -> tuple[str, dict]:
+    """Run discard on ``obj``, which it must keep on the table: its reason and the blackboard after; and
+    check that nothing moved and the hand is empty."""
+    from skills.discard import Discard
+    from skills.teach_bins import TeachBins
+
+    world = services.sim.holder.world
+    table_T_world = np.linalg.inv(world.table_frame(world.scene.tables[0].name))
+    bins = {b.spec.accepts: [round(float(v), 2) for v in (table_T_world @ [*b.position, 0.72, 1.0])[:2]]
+            for b in world.scene.bins}
+    before = {o.name: o.pose.copy() for o in world.ground_truth().objects}
+    outcome, after, entries = run_skills(services, BLACKBOARD + "  bin: str\n" + f"""root:
+  sequence:
+    - teach_bins: {{burnable: {bins['burnable']}, unburnable: {bins['unburnable']}}}
+    - discard: {{weigh: false}}
+""", {**skills(), "teach_bins": TeachBins, "discard": Discard},
+        blackboard={"object": obj, "objects": objects, "table": table})
+    assert outcome.result == "failure"
+    (reason,) = failures(entries)
     truth = world.ground_truth()
     assert truth.objects and all(np.allclose(o.pose, before[o.name]) for o in truth.objects)   # nothing moved
-    assert learned.sim.truth()["held"] is None
+    assert services.sim.truth()["held"] is None
+    return reason, after
 
 
 def restored(services, obj, objects, table) -> tuple[dict, list[str]]:
