@@ -86,6 +86,7 @@ class Settings:
     recall_confidence: float = 0.3               # known sightings at least this sure are remembered...
     recall_window: float = 120.0                 # ...for this long (s), for views that see the object badly
     placed_window: float = 900.0                 # s a known object surely seen at its place is not also elsewhere
+    placed_doubt: float = 0.2                    # ...unless, in view, it looks more like itself elsewhere by this
 
 
 class PerceptionError(Exception):
@@ -275,7 +276,7 @@ class Perception:
             for i, obj in enumerate(objects):
                 other = ~height_fits(obj.size[2], [heights.get(n) for n in names], self.settings.height_tolerance)
                 choice[i, other], verdicts[i, other] = -np.inf, 0.0
-            for i, j in self._taken(observation, objects, names, table):
+            for i, j in self._taken(observation, objects, names, table, verdicts):
                 verdicts[i, j] = 0.0          # ruled out, as surely as anything unlike it (choice stays: seen)
             threshold = self.settings.matching.unknown_threshold
             labels, confidences = assign(choice, verdicts, threshold)
@@ -298,7 +299,7 @@ class Perception:
             return seen
 
     def _taken(self, observation: Observation, objects: Sequence[SceneObject], names: list[str],
-               table: str) -> list[tuple[int, int]]:
+               table: str, verdicts: np.ndarray) -> list[tuple[int, int]]:
         """(object, learned object) pairs ruled out: a known object a view surely saw at its place in the
         last ``placed_window`` s is not also elsewhere.
 
@@ -308,7 +309,11 @@ class Perception:
         stands at its place, so such a sighting holds until a view sees the
         place empty (the object was moved by someone else). "Elsewhere" is
         beyond both footprints from that sighting: a long box seen split in
-        two keeps its name on both halves.
+        two keeps its name on both halves. When this view shows the place and
+        an object elsewhere that looks more like the known one (``verdicts``,
+        by ``placed_doubt``) than what stands there, the sighting was of a
+        look-alike (a crushed can the robot itself carried to a jar's place),
+        and the view decides: the memory must not hide the jar for good.
         """
         s = self.settings
         self._placed = {k: g for k, g in self._placed.items() if 0.0 <= observation.stamp - g.stamp <= s.placed_window}
@@ -321,7 +326,9 @@ class Perception:
             if all(apart) and objects and _seen_empty(observation, objects, g.position):
                 del self._placed[(table, name)]
                 continue
-            out += [(i, j) for i, far in enumerate(apart) if far]
+            here = [verdicts[i, j] for i, far in enumerate(apart) if not far]
+            doubted = max(here, default=-np.inf) + s.placed_doubt
+            out += [(i, j) for i, far in enumerate(apart) if far and not (here and verdicts[i, j] >= doubted)]
         return out
 
     def put_in_place(self, table: str, obj: SceneObject, stamp: float) -> None:

@@ -264,6 +264,9 @@ def _looking_down(stamp: float, depth: np.ndarray | None = None):
     return SimpleNamespace(stamp=stamp, detail=SimpleNamespace(tof_pose=pose, tof_intrinsics=k, depth=depth))
 
 
+ONE = np.array([[0.5]])        # one object's likelihood of the one learned name
+
+
 def _in_view(id_, xy, label=None, confidence=0.0):
     o = _seen(id_, xy, label, confidence)
     mask = np.zeros((144, 176), bool)
@@ -283,11 +286,27 @@ def test_a_known_object_surely_seen_at_its_place_is_not_also_elsewhere():
     # a look-alike 40 cm away may not be the cup; one beside the place (the cup itself, seen split or
     # shifted: within both footprints) may, and any object may be the mug
     objects = [_in_view("obj1", (-0.30, 0.20)), _in_view("obj2", (0.16, 0.24))]
-    assert p._taken(_looking_down(20.0), objects, names, "t") == [(0, 1)]
-    assert p._taken(_looking_down(20.0), objects, names, "other") == []
+    verdicts = np.array([[0.1, 0.5], [0.1, 0.6]])      # likelihoods: rows objects, columns names
+    assert p._taken(_looking_down(20.0), objects, names, "t", verdicts) == [(0, 1)]
+    assert p._taken(_looking_down(20.0), objects, names, "other", verdicts) == []
     # long after, the cup's sighting no longer holds
-    assert p._taken(_looking_down(10.0 + p.settings.placed_window + 1.0), objects[:1], names, "t") == []
+    assert p._taken(_looking_down(10.0 + p.settings.placed_window + 1.0), objects[:1], names, "t", verdicts) == []
     assert not p._placed
+
+
+def test_a_place_in_view_whose_object_looks_less_like_it_than_one_elsewhere_does_not_hide_that_one():
+    """The robot carried a look-alike to the jar's place; a view showing both sees the jar (0.7) look more
+    like itself than the look-alike at its place (0.4): the sighting does not rule the jar out."""
+    from skills.services.perception import Perception, Settings, Sighting
+
+    p = Perception.__new__(Perception)
+    p.settings, p._placed = Settings(), {("t", "jar"): Sighting(10.0, "t", "jar", (0.10, 0.20), 0.5, 0.05)}
+    objects = [_in_view("obj1", (-0.30, 0.20)), _in_view("obj2", (0.10, 0.20))]
+    assert p._taken(_looking_down(20.0), objects, ["jar"], "t", np.array([[0.7], [0.4]])) == []
+    # less clearly (within placed_doubt), or with the place out of view, the memory holds
+    assert p._taken(_looking_down(20.0), objects, ["jar"], "t", np.array([[0.55], [0.4]])) == [(0, 0)]
+    p._placed[("t", "jar")] = Sighting(10.0, "t", "jar", (0.90, 0.20), 0.5, 0.05)    # beyond the image's edge
+    assert p._taken(_looking_down(20.0), objects[:1], ["jar"], "t", np.array([[0.9]])) == [(0, 0)]
 
 
 def test_a_place_seen_empty_frees_its_objects_name():
@@ -298,14 +317,14 @@ def test_a_place_seen_empty_frees_its_objects_name():
     cup = Sighting(10.0, "t", "cup", (0.10, 0.20), 0.8, 0.05)
     # the place out of view (x = 0.9 is beyond the image's right edge): the cup's name stays taken
     p._placed = {("t", "cup"): dataclasses.replace(cup, position=(0.90, 0.20))}
-    assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t") == [(0, 0)]
+    assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t", ONE) == [(0, 0)]
     # the place hidden behind an object of this view: still taken
     p._placed = {("t", "cup"): cup}
     hiding = _in_view("obj2", (-0.30, 0.20))
     hiding.detail.tof_mask[72 - 20, 88 + 10] = True
-    assert p._taken(_looking_down(20.0), [hiding], ["cup"], "t") == [(0, 0)]
+    assert p._taken(_looking_down(20.0), [hiding], ["cup"], "t", ONE) == [(0, 0)]
     # the place in view and bare: the cup was moved by someone; the look-alike may be it
-    assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t") == []
+    assert p._taken(_looking_down(20.0), [_in_view("obj1", (-0.30, 0.20))], ["cup"], "t", ONE) == []
     assert not p._placed
 
 
@@ -319,7 +338,7 @@ def test_an_object_put_at_its_place_counts_as_seen_there():
     cup = dataclasses.replace(_seen("obj3", (0.30, -0.10), "cup", 0.8), target=(0.90, 0.20, 0.0))
     p.put_in_place("t", cup, 10.0)
     # its place out of the later view (x = 0.9): a look-alike 60 cm from it is not the cup
-    assert p._taken(_looking_down(20.0), [_in_view("obj1", (0.30, 0.20))], ["cup"], "t") == [(0, 0)]
+    assert p._taken(_looking_down(20.0), [_in_view("obj1", (0.30, 0.20))], ["cup"], "t", ONE) == [(0, 0)]
     # one put there on an unsure recognition does not count
     p._placed.clear()
     p.put_in_place("t", dataclasses.replace(cup, confidence=0.1), 10.0)
