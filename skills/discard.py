@@ -54,9 +54,10 @@ class Discard(WorkerSkill):
         known_confidence: float = 0.2
         """A close look that recognises the object as known with at least this confidence keeps it
         on the table (the skill fails); 1.0: never look."""
-        twin_margin: float = 0.1
+        twin_margin: float = 0.25
         """When another object carries the label the close look gives, the likelihood (0-1) by which
-        one close look must beat the other's to settle which of the two is the known object."""
+        one close look must beat the other's to settle which of the two is the known object (at 0.1,
+        a crushed can beat the peach can it looked like, 0.77 to 0.65, and the can was thrown away)."""
         weigh: bool = True
         """Weigh the object in the hand and let its weight for its size correct the NIR's bin."""
 

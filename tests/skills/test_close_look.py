@@ -31,16 +31,16 @@ def _look(label, likelihood, confidence=0.6):
 
 def test_two_close_looks_settle_which_of_two_look_alikes_is_the_known_object():
     mine = _look("grey_can", 0.40)
-    assert settle_twin(mine, _look("grey_can", 0.70), 0.1, 0.2) == "twin"      # the twin is the can: throw
-    assert settle_twin(mine, _look("grey_can", 0.25), 0.1, 0.2) == "this"      # this is the can
-    assert settle_twin(mine, _look("grey_can", 0.45), 0.1, 0.2) == "undecided"  # a coin toss: throw nothing
-    assert settle_twin(mine, _look("red_cup", 0.8), 0.1, 0.2) == "this"        # the twin is another object
-    assert settle_twin(mine, _look(None, 0.0, confidence=0.9), 0.1, 0.2) == "this"   # ... or rubbish
-    assert settle_twin(mine, _look(None, 0.0, confidence=0.05), 0.1, 0.2) == "undecided"
+    assert settle_twin(mine, _look("grey_can", 0.70), 0.25, 0.2) == "twin"      # the twin is the can: throw
+    assert settle_twin(mine, _look("grey_can", 0.10), 0.25, 0.2) == "this"      # this is the can
+    assert settle_twin(mine, _look("grey_can", 0.55), 0.25, 0.2) == "undecided"  # too close: throw nothing
+    assert settle_twin(mine, _look("red_cup", 0.8), 0.25, 0.2) == "this"        # the twin is another object
+    assert settle_twin(mine, _look(None, 0.0, confidence=0.9), 0.25, 0.2) == "this"   # ... or rubbish
+    assert settle_twin(mine, _look(None, 0.0, confidence=0.05), 0.25, 0.2) == "undecided"
 
 
 def test_a_twin_not_found_or_cut_by_the_border_from_close_settles_nothing():
     mine = _look("grey_can", 0.40)
-    assert settle_twin(mine, None, 0.1, 0.2) == "undecided"
+    assert settle_twin(mine, None, 0.25, 0.2) == "undecided"
     cut = replace(_look("grey_can", 0.05), detail=SimpleNamespace(meta={"partial": True}))
-    assert settle_twin(mine, cut, 0.1, 0.2) == "undecided"
+    assert settle_twin(mine, cut, 0.25, 0.2) == "undecided"
