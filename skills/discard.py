@@ -38,6 +38,7 @@ from skills.services import weighing
 from skills.services.manipulation import CLOSE_FORCE, drop, fetch, identified_close, known_from_close
 from skills.services.motion import MotionError
 from skills.services.perception import PerceptionError
+from skills.services.twins import not_labelled, said_of, settle_twin, twin_of
 from skills.types import SceneObject, TableEstimate
 
 
@@ -135,14 +136,14 @@ class Discard(WorkerSkill):
         """Look at the ``twin`` from close too; return if ``obj`` is rubbish after all, else fail saying why."""
         theirs = identified_close(m, self.service("perception"), twin, self.table, token)
         verdict = settle_twin(seen, theirs, self.params.twin_margin, self.params.known_confidence)
-        compared = f"{seen.likelihood:.2f} against {twin.id}'s {_likelihood(theirs, seen.label)}"
+        compared = f"{seen.likelihood:.2f} against {twin.id}'s {said_of(theirs, seen.label)}"
         if verdict == "twin":
             self.event(f"{said}, but {twin.id} on the table looks more like it from close up ({compared}): "
                        f"thrown away")
             return
         if verdict == "this":
-            self.known = [dataclasses.replace(seen, id=obj.id), _not_labelled(dataclasses.replace(theirs, id=twin.id),
-                                                                              seen.label)]
+            self.known = [dataclasses.replace(seen, id=obj.id),
+                          not_labelled(dataclasses.replace(theirs, id=twin.id), seen.label)]
             raise MotionError(f"{said}, more than {twin.id} on the table, taken for it ({compared}): not thrown "
                               f"away; it is put back with the known objects, and {twin.id} is "
                               f"{theirs.label or 'rubbish'}", final=True)
@@ -177,51 +178,3 @@ class Discard(WorkerSkill):
         self.write("bin", kind)
         self.write("objects", [o for o in self.objects if o.id != self.obj.id])    # nothing to plan round there
         return Status.SUCCESS
-
-
-def twin_of(seen: SceneObject, obj: SceneObject, objects: list[SceneObject]) -> SceneObject | None:
-    """The other object in ``objects`` that carries the label a close look gave rubbish ``obj``, if any.
-
-    With none, ``obj`` is that known object. With one, one of the two
-    recognitions is wrong: :func:`settle_twin` decides which.
-    """
-    return next((o for o in objects if o.label == seen.label and o.id != obj.id), None)
-
-
-def settle_twin(mine: SceneObject, theirs: SceneObject | None, margin: float, min_confidence: float) -> str:
-    """Which of two objects is the known one both were taken for, from a close look at each.
-
-    ``mine``: the rubbish item's close look (labelled); ``theirs``: the
-    twin's, None if that look did not find it (or not whole: undecided).
-    "twin": the twin looks more like the label by ``margin`` (likelihood):
-    the item is rubbish. "this": the item looks more like it by ``margin``,
-    or the twin's close look surely (``min_confidence``) names it otherwise.
-    "undecided": neither; nothing is thrown on a coin toss. The twin's first,
-    distant verdict is no judge: trusting it threw known objects away (a
-    brick, twice); two close looks from where the base stands are alike.
-    """
-    if theirs is None or theirs.partial:
-        return "undecided"
-    if theirs.label != mine.label:
-        return "this" if theirs.confidence >= min_confidence else "undecided"
-    if theirs.likelihood >= mine.likelihood + margin:
-        return "twin"
-    if mine.likelihood >= theirs.likelihood + margin:
-        return "this"
-    return "undecided"
-
-
-def _not_labelled(seen: SceneObject, label: str) -> SceneObject:
-    """The twin as its close look saw it, but not as ``label``: the item has that name now."""
-    if seen.label != label:
-        return seen
-    return dataclasses.replace(seen, label=None, confidence=0.0, target=None, target_period=None, in_place=None)
-
-
-def _likelihood(seen: SceneObject | None, label: str) -> str:
-    """The twin's close look, for a message."""
-    if seen is None:
-        return "not found when looked at"
-    if seen.label != label:
-        return f"seen as {seen.label or 'rubbish'} ({seen.confidence:.2f} sure)"
-    return f"{seen.likelihood:.2f}"

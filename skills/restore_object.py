@@ -36,8 +36,10 @@ import numpy as np
 from executive import Status
 from perception.tidy import yaw_error
 from skills._worker import WorkerSkill
-from skills.services.manipulation import CLOSE_FORCE, NUDGES, fetch, known_from_close, put, retreat, seen_close, set_down
+from skills.services.manipulation import (CLOSE_FORCE, NUDGES, fetch, identified_close, known_from_close, put, retreat,
+                                          seen_close, set_down)
 from skills.services.motion import MotionError
+from skills.services.twins import contender_of, not_labelled, said_of, settle_twin
 from skills.types import TURN, SceneObject, TableEstimate
 
 
@@ -85,6 +87,10 @@ class RestoreObject(WorkerSkill):
         """An object recognised less surely than this is recognised again from close before anything
         else; a close look at least this sure, and surer, that names another known object sends it to
         that one's place (look-alikes: two cans whose labels a distant view swaps). 0: never."""
+        twin_margin: float = 0.25
+        """When an object taken for rubbish was, on its own, recognised as this one too, both are looked
+        at from close, and that one is carried instead if it looks more like the label by this
+        likelihood (0-1); 1.0: never look."""
 
     inputs = {"object": SceneObject, "table": TableEstimate, "objects": list[SceneObject]}
     outputs = {"object": SceneObject, "objects": list[SceneObject]}
@@ -97,6 +103,7 @@ class RestoreObject(WorkerSkill):
         self.given = self.obj                          # self.obj becomes another known one if a close look says so
         self.left: SceneObject | None = None          # where the object was set down, if not at its place
         self.put_at: tuple[float, float, float] | None = None   # where it was put at its place (nudged, maybe)
+        self.unnamed: SceneObject | None = None       # the object given, when a rival turned out to be it
         super().start()
 
     def work(self, token) -> str:
@@ -113,6 +120,12 @@ class RestoreObject(WorkerSkill):
         common = dict(progress=self.progress, event=self.event)
         with m.lock:
             m.set_scene(self.table, self.objects)
+            rival = contender_of(obj, self.objects) if self.params.twin_margin < 1.0 else None
+            if rival is not None:
+                obj = self.obj = self._settled(m, obj, rival, token)
+                if in_place(obj, self.params.position_tolerance, tolerance):
+                    self.event(f"{name} is in its place already")
+                    return "in place"
             if obj.confidence < self.params.identify_below:
                 obj = self.obj = self._identified(m, obj, token)
                 name = obj.label
@@ -174,6 +187,22 @@ class RestoreObject(WorkerSkill):
                                    confidence=seen.confidence, target=seen.target,
                                    target_period=seen.target_period, in_place=seen.in_place)
 
+    def _settled(self, m, obj: SceneObject, rival: SceneObject, token) -> SceneObject:
+        """``obj``, or the ``rival`` for its name (:func:`~skills.services.twins.contender_of`) as its close
+        look sees it, when the close looks at both say the rival is it (:func:`settle_twin`)."""
+        perception = self.service("perception")
+        theirs = identified_close(m, perception, rival, self.table, token)
+        if theirs is None or theirs.label != obj.label:
+            return obj
+        mine = identified_close(m, perception, obj, self.table, token)
+        if settle_twin(theirs, mine, self.params.twin_margin, self.params.identify_below) != "this":
+            return obj
+        self.unnamed = not_labelled(dataclasses.replace(mine, id=obj.id), obj.label)
+        self.event(f"{obj.label} ({obj.id}) looks less like {obj.label} from close up than {rival.id}, taken for "
+                   f"rubbish ({said_of(mine, obj.label)} against {theirs.likelihood:.2f}): {rival.id} is "
+                   f"{obj.label}, and goes to its place", was=obj.id, now=rival.id)
+        return dataclasses.replace(theirs, id=rival.id)
+
     def _seek_handle(self, m, nav, obj: SceneObject, token) -> SceneObject:
         """``obj`` with the heading its handle gives, looked for from here, then from other table sides.
 
@@ -215,7 +244,7 @@ class RestoreObject(WorkerSkill):
         return f"down at ({where[0]:+.2f}, {where[1]:+.2f}), a free spot"
 
     def failed(self, error: Exception) -> None:
-        if self.left is not None:
+        if self.left is not None or self.unnamed is not None:
             self._moved(self.left)
 
     def done(self, result) -> Status:
@@ -226,7 +255,10 @@ class RestoreObject(WorkerSkill):
             self._moved(self.obj)
         return Status.SUCCESS
 
-    def _moved(self, now: SceneObject) -> None:
-        """``object``, and its entry in ``objects``, where it stands now: the next skill plans round it there."""
-        self.write("object", now)
-        self.write("objects", [now if o.id == now.id else o for o in self.objects])
+    def _moved(self, now: SceneObject | None) -> None:
+        """``object``, and its entry in ``objects``, where it stands now: the next skill plans round it there
+        (and the object given, if a rival for its name was carried instead, as its close look saw it)."""
+        if now is not None:
+            self.write("object", now)
+        changed = {o.id: o for o in (now, self.unnamed) if o is not None}
+        self.write("objects", [changed.get(o.id, o) for o in self.objects])

@@ -1,9 +1,9 @@
-"""discard's reading of the close looks it takes before a throw (``skills.discard.twin_of``, ``settle_twin``)."""
+"""Which of two look-alikes is the known object (``skills.services.twins``: discard and restore_object ask)."""
 
 from dataclasses import replace
 from types import SimpleNamespace
 
-from skills.discard import settle_twin, twin_of
+from skills.services.twins import contender_of, settle_twin, twin_of
 from skills.types import SceneObject
 
 RUBBISH = SceneObject("obj3", (0.2, -0.1), 0.0, (0.07, 0.07, 0.1), "cylinder")
@@ -44,3 +44,15 @@ def test_a_twin_not_found_or_cut_by_the_border_from_close_settles_nothing():
     assert settle_twin(mine, None, 0.25, 0.2) == "undecided"
     cut = replace(_look("grey_can", 0.05), detail=SimpleNamespace(meta={"partial": True}))
     assert settle_twin(mine, cut, 0.25, 0.2) == "undecided"
+
+
+def test_the_rival_for_a_name_is_an_object_taken_for_rubbish_that_recognition_alone_named_so():
+    def recognised(id_, label, named, verdict):
+        meta = {"recognition": SimpleNamespace(name=named, verdict=verdict)}
+        return replace(RUBBISH, id=id_, label=label, detail=SimpleNamespace(meta=meta))
+
+    given = recognised("obj1", "grey_can", "grey_can", 0.5)
+    others = [recognised("obj2", None, "grey_can", 0.4), recognised("obj3", None, "grey_can", 0.7),
+              recognised("obj4", None, "red_cup", 0.9), recognised("obj5", "red_cup", "grey_can", 0.8)]
+    assert contender_of(given, [given, *others]).id == "obj3"          # the surer of the two unnamed ones
+    assert contender_of(given, [given, others[2], others[3]]) is None   # named otherwise, or carrying a name

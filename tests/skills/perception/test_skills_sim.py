@@ -498,6 +498,32 @@ def test_restore_object_recognises_an_unsure_object_from_close_and_leaves_a_look
     assert all(np.allclose(o.pose, before[o.name]) for o in truth.objects)         # nothing moved
 
 
+def test_restore_object_carries_the_rival_that_looks_more_like_it_from_close(learned):
+    """restore_object is given an object named as another known one while that one, which recognition on
+    its own named so too, was taken for rubbish (the joint assignment gave the name away): the close looks
+    at both say the rival is it. The rival is the object restored (here at its place already: nothing
+    moves), and the one given gets its own name back from its close look."""
+    outcome, bb, entries = run(learned, RECOGNISE)
+    assert outcome.result == "success", failures(entries)
+    sure = sorted((o for o in bb["objects"] if o.known and not o.partial), key=lambda o: -o.confidence)
+    this, other = sure[0], sure[1]
+    assert this.detail.meta["recognition"].name == this.label       # recognition named it on its own
+    rival = replace(this, label=None, target=None, in_place=None, confidence=0.0)
+    given = replace(other, label=this.label, target=this.target, target_period=this.target_period,
+                    in_place=False, confidence=0.6)
+    objects = [{this.id: rival, other.id: given}.get(o.id, o) for o in bb["objects"]]
+    world = learned.sim.holder.world
+    before = {o.name: o.pose.copy() for o in world.ground_truth().objects}
+    after, events = restored(learned, given, objects, bb["table"])
+    assert any(m.startswith(f"{this.label} ({other.id}) looks less like {this.label} from close up than "
+                            f"{this.id}") for m in events), events
+    assert (after["object"].id, after["object"].label) == (this.id, this.label)
+    labels = {o.id: (o.label, o.target) for o in after["objects"]}
+    assert labels[this.id] == (this.label, this.target) and labels[other.id] == (other.label, other.target)
+    truth = world.ground_truth()
+    assert all(np.allclose(o.pose, before[o.name]) for o in truth.objects)         # nothing moved
+
+
 def test_a_look_alike_far_from_a_known_object_seen_at_its_place_is_not_that_object(tmp_path):
     """A red jar looks like the learned red cup (colour, texture, height within 1 cm). Seen while the
     cup's place is out of view, it was the cup, and restore_object carried it onto the cup. With the
