@@ -115,8 +115,7 @@ class VacuumRegions(WorkerSkill):
             while True:
                 for obj in blockers:
                     objects = self._current(m)
-                    spots = [p for p in free_spots(self.table, objects, obj, obj.position, count=400)
-                             if _clear_of(p, region, margin=0.15)][:3]
+                    spots = aside_spots(self.table, objects, obj, region, self.params.margin)
                     if not spots:
                         raise MotionError(f"no free spot on the table to set {_named(obj)} aside")
                     held = fetch(m, nav, perception, gripper, obj, self.table, objects, token, **common)
@@ -176,6 +175,19 @@ def in_the_way(error: MotionError, objects: list[SceneObject], most: int) -> lis
     by_id = {o.id: o for o in objects}
     named = sorted((i for i in counts if i in by_id), key=lambda i: -counts[i])
     return [by_id[i] for i in named[:most]]
+
+
+ASIDE = 0.15     # m between a pass's edge and what was set aside: the fingers reach 12 cm beside the nozzle
+
+
+def aside_spots(table: TableEstimate, objects: list[SceneObject], obj: SceneObject, region: DebrisRegion,
+                pad: float, count: int = 3) -> list[tuple[float, float, float]]:
+    """Free spots to set ``obj`` aside on, nearest first, its whole footprint ``ASIDE`` clear of the pass
+    over ``region`` (its box grown by ``pad``). Clear by its centre alone, what was set aside stood in
+    the way: in 50 episodes, 14 of the 30 passes that failed after objects were set aside touched one
+    of them (seed 5's box, with a finger, at the first lane)."""
+    return [p for p in free_spots(table, objects, obj, obj.position, count=400)
+            if _clear_of(p, region, margin=pad + ASIDE + obj.reach)][:count]
 
 
 def _clear_of(spot, region: DebrisRegion, margin: float) -> bool:

@@ -102,3 +102,18 @@ def test_a_spill_that_needs_more_objects_moved_than_allowed_fails_with_them_all_
     with pytest.raises(MotionError, match="obj:obj3"):
         s._cleared(m, None, SimpleNamespace(id="debris1", box=(0.0, 0.0, 0.05, 0.05)), s.objects[:1], None)
     assert calls["aside"] == ["obj1"] and calls["back"] == ["obj1"]
+
+
+def test_an_object_is_set_aside_with_its_whole_footprint_a_hands_width_from_the_pass():
+    """Spots to set aside on keep the object's footprint circle ``ASIDE`` beyond the pass (the region's box
+    grown by its pad), nearest first: by the centre alone, a box stood in the fingers' way."""
+    from skills.types import DebrisRegion
+
+    table = TableEstimate("table", np.eye(4), (1.2, 0.8), 0.72, 0.0)
+    region = DebrisRegion("sugar", (-0.05, -0.05, 0.05, 0.05), 0.01)
+    spots = vr.aside_spots(table, [BOX], BOX, region, pad=0.015, count=5)
+    assert len(spots) == 5
+    gaps = [np.hypot(max(abs(x) - 0.05, 0.0), max(abs(y) - 0.05, 0.0)) for x, y, _ in spots]
+    assert min(gaps) >= 0.015 + vr.ASIDE + BOX.reach
+    near = [np.hypot(x - BOX.position[0], y - BOX.position[1]) for x, y, _ in spots]
+    assert near == sorted(near)
