@@ -309,9 +309,9 @@ class Perception:
         stands at its place, so such a sighting holds until a view sees the
         place empty (the object was moved by someone else). "Elsewhere" is
         beyond both footprints from that sighting: a long box seen split in
-        two keeps its name on both halves. When this view shows the place and
-        an object elsewhere that looks more like the known one (``verdicts``,
-        by ``placed_doubt``) than what stands there, the sighting was of a
+        two keeps its name on both halves. When this view shows what stands at
+        the place whole, and an object elsewhere that looks more like the known
+        one (``verdicts``, by ``placed_doubt``), the sighting was of a
         look-alike (a crushed can the robot itself carried to a jar's place),
         and the view decides: the memory must not hide the jar for good.
         """
@@ -326,7 +326,7 @@ class Perception:
             if all(apart) and objects and _seen_empty(observation, objects, g.position):
                 del self._placed[(table, name)]
                 continue
-            here = [verdicts[i, j] for i, far in enumerate(apart) if not far]
+            here = [verdicts[i, j] for i, far in enumerate(apart) if not far and not objects[i].partial]
             doubted = max(here, default=-np.inf) + s.placed_doubt
             out += [(i, j) for i, far in enumerate(apart) if far and not (here and verdicts[i, j] >= doubted)]
         return out

@@ -303,8 +303,11 @@ def test_a_place_in_view_whose_object_looks_less_like_it_than_one_elsewhere_does
     p.settings, p._placed = Settings(), {("t", "jar"): Sighting(10.0, "t", "jar", (0.10, 0.20), 0.5, 0.05)}
     objects = [_in_view("obj1", (-0.30, 0.20)), _in_view("obj2", (0.10, 0.20))]
     assert p._taken(_looking_down(20.0), objects, ["jar"], "t", np.array([[0.7], [0.4]])) == []
-    # less clearly (within placed_doubt), or with the place out of view, the memory holds
+    # less clearly (within placed_doubt), with what stands there cut by the border, or with the place out
+    # of view, the memory holds
     assert p._taken(_looking_down(20.0), objects, ["jar"], "t", np.array([[0.55], [0.4]])) == [(0, 0)]
+    objects[1].detail.meta["partial"] = True
+    assert p._taken(_looking_down(20.0), objects, ["jar"], "t", np.array([[0.7], [0.4]])) == [(0, 0)]
     p._placed[("t", "jar")] = Sighting(10.0, "t", "jar", (0.90, 0.20), 0.5, 0.05)    # beyond the image's edge
     assert p._taken(_looking_down(20.0), objects[:1], ["jar"], "t", np.array([[0.9]])) == [(0, 0)]
 
