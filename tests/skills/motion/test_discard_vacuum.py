@@ -107,8 +107,6 @@ def test_vacuum_regions_names_a_region_it_cannot_pass(robot):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="known gap (issue 7 notes): the re-grasp of an object set aside misses or puts it back "
-                          "up to 3 cm off in about half the runs", strict=False)
 def test_vacuum_regions_sets_what_is_in_the_way_aside_and_puts_it_back(robot):
     """The same flour: the objects in the wrist's way are set down elsewhere, the flour is passed, and they
     go back within 2 cm and 10 degrees of where they stood; the robot holds nothing at the end."""
