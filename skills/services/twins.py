@@ -26,12 +26,13 @@ def twin_of(seen: SceneObject, obj: SceneObject, objects: list[SceneObject]) -> 
 def settle_twin(mine: SceneObject, theirs: SceneObject | None, margin: float, min_confidence: float) -> str:
     """Which of two objects is the known one both were taken for, from a close look at each.
 
-    ``mine``: the rubbish item's close look (labelled); ``theirs``: the
-    twin's, None if that look did not find it (or not whole: undecided).
-    "twin": the twin looks more like the label by ``margin`` (likelihood):
-    the item is rubbish. "this": the item looks more like it by ``margin``,
-    or the twin's close look surely (``min_confidence``) names it otherwise.
-    "undecided": neither; nothing is thrown on a coin toss.
+    ``mine``: one object's close look, with the label in question (in
+    ``discard``, the rubbish item's; in ``restore_object``, the rival's);
+    ``theirs``: the other's, None if that look did not find it (or not
+    whole: undecided). "twin": the other looks more like the label by
+    ``margin`` (likelihood). "this": the first does, or the other's close
+    look surely (``min_confidence``) names it otherwise. "undecided":
+    neither; nothing is thrown or carried on a coin toss.
     """
     if theirs is None or theirs.partial:
         return "undecided"
