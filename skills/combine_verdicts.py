@@ -87,8 +87,7 @@ def combine(objects: list[SceneObject], other: list[SceneObject], within: float,
             known = [v for v in (*choices, swapped) if v.label is not None and v.label != label]
             free = next((v for v in known if v.label not in held), None) or \
                 next((v for v in choices if v.label is None), None)
-            out[i] = _verdict_of(objects[i], free) if free is not None else dataclasses.replace(
-                objects[i], label=None, confidence=0.0, target=None, target_period=None, in_place=None)
+            out[i] = _verdict_of(objects[i], free) if free is not None else objects[i].unnamed()
     return out + only_in(other, out)
 
 

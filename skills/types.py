@@ -15,7 +15,7 @@ summaries.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -102,6 +102,10 @@ class SceneObject:
     @property
     def known(self) -> bool:
         return self.label is not None
+
+    def unnamed(self) -> "SceneObject":
+        """This object as rubbish: no label, memorised pose or place verdict, and no confidence in that."""
+        return replace(self, label=None, confidence=0.0, target=None, target_period=None, in_place=None)
 
     @property
     def symmetry(self) -> float:

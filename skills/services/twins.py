@@ -9,8 +9,6 @@ stands, are alike enough to compare.
 
 from __future__ import annotations
 
-import dataclasses
-
 from skills.types import SceneObject
 
 
@@ -65,7 +63,7 @@ def not_labelled(seen: SceneObject, label: str) -> SceneObject:
     """The twin as its close look saw it, but not as ``label``: the item has that name now."""
     if seen.label != label:
         return seen
-    return dataclasses.replace(seen, label=None, confidence=0.0, target=None, target_period=None, in_place=None)
+    return seen.unnamed()
 
 
 def said_of(seen: SceneObject | None, label: str) -> str:
