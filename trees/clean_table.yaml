@@ -5,7 +5,9 @@ doc: >
   et al. 2013). Each round looks at the table from the views it was learned
   from, one view at a time, and tidies what that view shows: rubbish first
   (its material decides the bin), then the debris is vacuumed, then the known
-  objects go back to their places (those in place are left). Then the debris
+  objects go back to their places (those in place are left). Where a view cut
+  an object at its border, the head then looks at it, and that look is
+  tidied the same way (one another view showed whole is tidy by then). Then the debris
   the views missed is looked for from both long sides, and the table is
   verified from all the views at once; while it is not tidy the robot goes
   round again, up to max_rounds, and fails saying what is still wrong.
@@ -29,6 +31,9 @@ blackboard:
   move_aside: {type: int, default: 0, doc: "objects this round's sweep may set aside"}
   views: {type: "list[list[float]]", default: [], doc: "the head poses still to look from"}
   view: {type: "list[float]", doc: "the head pose (pan, tilt) of the view being tidied"}
+  cut: {type: "list[any]", default: [], doc: "where this round's views cut an object that matters (table x, y)"}
+  focus: {type: any, doc: "the place of a cut object being looked at"}
+  cut_again: {type: "list[any]", default: [], doc: "what the looks at cut objects cut in turn (left)"}
   observation: Observation
   observations: {type: "list[Observation]", default: []}
   table_seen: {type: TableEstimate, doc: the table as seen in the current view}
@@ -59,6 +64,7 @@ root:
                     - set: {key: round, expr: round + 1}
                     - log: "round $round"
                     - set: {key: views, value: "${views}"}
+                    - set: {key: cut, value: []}
                     - for_each:
                         name: each_view
                         items: views
@@ -73,7 +79,25 @@ root:
                               material_confidence: ${material_confidence}
                               max_table_offset: ${max_table_offset}
                               grasp_attempts: ${grasp_attempts}
-                            remap: {view: $view, robot_pose: $robot_pose}
+                            remap: {view: $view, robot_pose: $robot_pose, cut: $cut}
+                    # An object that a view cut at its border is left to a view that shows it whole; where
+                    # none did (it straddles two views, or stands at the near edge), the head looks at it.
+                    - for_each:
+                        name: each_cut
+                        items: cut
+                        item: focus
+                        on_failure: continue
+                        child:
+                          subtree:
+                            tree: tidy_view
+                            params:
+                              table: ${table}
+                              recognition_confidence: ${recognition_confidence}
+                              material_confidence: ${material_confidence}
+                              max_table_offset: ${max_table_offset}
+                              grasp_attempts: ${grasp_attempts}
+                              focused: true
+                            remap: {focus: $focus, robot_pose: $robot_pose, cut: $cut_again}
                     # What the views miss (behind the objects, the far end's specks) from beside the table.
                     # A grasp from a side look may knock an object out of place: only a round that
                     # another may follow sets objects aside, so the next round's views put it back.

@@ -10,18 +10,19 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 from py_trees.common import Status
 
 from executive.registry import SkillRegistry
 from executive.testing import glob
 from executive.skill import Skill
-from skills.types import DebrisRegion
+from skills.types import DebrisRegion, SceneObject
 from tree_mocks import (DETECT_DEBRIS, DETECT_OBJECTS, DISCARD, DOCKED, LOCALISE, LOOK_CLOSER_DRIVE,
                         RECOGNIZE_MATERIAL, RECOGNIZE_OBJECTS, RELOCALISE, RELOCALISED, RESTORE, RESTORE_AGAIN,
                         SEARCH_WIDER, SIDE,
                         SIDE_DRIVE, SIDE_STOW, SWEEP_DEBRIS, SWEEP_DRIVE, SWEEP_VACUUM, TABLE, VACUUM, VERIFY,
-                        VIEWPOINT, Scene, computed, detected, known, load, rubbish, unsure)
+                        VIEWPOINT, Scene, computed, detected, in_look, known, load, rubbish, unsure)
 
 TREES = Path(__file__).resolve().parents[2] / "trees"
 CLEAN_TABLE = TREES / "clean_table.yaml"
@@ -31,7 +32,7 @@ HEAD_LOOK = "**/look_at_it/recognize_material"         # with the head turned at
 SIDE_LOOK = "**/from_nearest_side/recognize_material"  # from the table side nearest it
 RECOGNIZE = "**/recognise/sequence/selector/recognize_objects"
 CLOSER = "**/look_closer/recognize_objects"
-VIEW_LOOK_AT = "**/tidy_view/sequence/look_at"
+VIEW_LOOK_AT = "**/tidy_view/sequence/aim/at_the_view/look_at"
 VIEW_DETECT = "**/tidy_view/sequence/detect_objects"
 
 
@@ -51,6 +52,11 @@ def box():
     return known("obj7", "white_box", (-0.1, 0.0), (-0.4, -0.2, 0.5))
 
 
+def cut_off(obj: SceneObject) -> SceneObject:
+    """``obj`` as a view shows it when its border cuts it."""
+    return replace(obj, detail=SimpleNamespace(meta={"partial": True}))
+
+
 def clean(run_tree, scene: Scene, mocks=None, skills=None, **params):
     """Run clean_table over ``scene``; ``mocks`` replace the scene's (None: leave the node to ``skills``)."""
     params = {"views": scene.heads, **params}
@@ -61,9 +67,9 @@ def clean(run_tree, scene: Scene, mocks=None, skills=None, **params):
     return run
 
 
-def ids(run, pattern: str) -> list[str]:
-    """The id of the object the mocked node got at each start."""
-    return [inputs["object"].id for inputs in run.mock(pattern).inputs]
+def ids(run, pattern: str, look: str = "each_view") -> list[str]:
+    """The id of the object the mocked node (in ``look``: see :func:`in_look`) got at each start."""
+    return [inputs["object"].id for inputs in run.mock(in_look(pattern, look)).inputs]
 
 
 def first(run, pattern: str) -> int:
@@ -80,12 +86,12 @@ def test_a_known_object_out_of_place_is_put_back(run_tree):
     """restore_object gets the recognised object (label, memorised target) and the table as seen."""
     run = clean(run_tree, Scene([[cup()]], HEADS[:1]))
     assert run.status is Status.SUCCESS
-    (given,) = run.mock(RESTORE).inputs
+    (given,) = run.mock(in_look(RESTORE)).inputs
     obj = given["object"]
     assert (obj.id, obj.label, obj.target, obj.in_place) == ("obj1", "red_cup", (0.3, 0.2, 0.0), False)
     assert given["table"] is TABLE
     assert [o.id for o in given["objects"]] == ["obj1"]
-    assert run.mock(MATERIAL).starts == 0 and run.mock(DISCARD).starts == 0
+    assert run.mock(in_look(MATERIAL)).starts == 0 and run.mock(in_look(DISCARD)).starts == 0
 
 
 def test_a_known_object_in_place_is_left_alone(run_tree):
@@ -102,15 +108,15 @@ def test_rubbish_has_its_material_recognised_then_is_discarded_with_it(run_tree)
                   materials={"obj3": "paper", "obj4": "can"})
     run = clean(run_tree, scene)
     assert run.status is Status.SUCCESS
-    looks = run.mock(MATERIAL).inputs
+    looks = run.mock(in_look(MATERIAL)).inputs
     assert [(i["object"].id, i["object"].material) for i in looks] == [("obj3", None), ("obj4", None)]
     assert all(i["observation"].base == VIEWPOINT and i["observation"].head == tuple(HEADS[0]) for i in looks)
-    discard = run.mock(DISCARD)
+    discard = run.mock(in_look(DISCARD))
     thrown = [i["object"] for i in discard.inputs]
     assert [(o.id, o.material, o.burnable) for o in thrown] == [("obj3", "paper", True), ("obj4", "can", False)]
     assert all(i["table"] is TABLE for i in discard.inputs)
     assert ids(run, RESTORE) == ["obj1"]
-    assert max(discard.start_ticks) < run.mock(RESTORE).start_ticks[0]
+    assert max(discard.start_ticks) < run.mock(in_look(RESTORE)).start_ticks[0]
     assert [m for m in logs(run, "info") if "bin" in m] == ["obj3 thrown into the burnable bin",
                                                             "obj4 thrown into the unburnable bin"]
 
@@ -121,7 +127,7 @@ def test_debris_is_vacuumed(run_tree):
               DebrisRegion("debris2", (-0.4, 0.2, -0.3, 0.3), 0.002)]
     run = clean(run_tree, Scene([[]], HEADS[:1], debris={0: list(debris)}))
     assert run.status is Status.SUCCESS
-    (given,) = run.mock(VACUUM).inputs
+    (given,) = run.mock(in_look(VACUUM)).inputs
     assert given["debris"] == debris and given["table"] is TABLE
 
 
@@ -134,7 +140,7 @@ def test_debris_is_vacuumed_before_known_objects_go_back_around_what_is_on_the_t
                   debris={0: [spill]})
     run = clean(run_tree, scene)
     assert run.status is Status.SUCCESS
-    discard, vacuum, restore = run.mock(DISCARD), run.mock(VACUUM), run.mock(RESTORE)
+    discard, vacuum, restore = run.mock(in_look(DISCARD)), run.mock(in_look(VACUUM)), run.mock(in_look(RESTORE))
     assert discard.start_ticks[0] < vacuum.start_ticks[0] < restore.start_ticks[0]
     (swept,) = vacuum.inputs
     assert swept["debris"] == [spill]
@@ -146,15 +152,15 @@ def test_known_objects_go_back_when_the_view_for_debris_fails(run_tree):
     """Debris that cannot be looked for (or vacuumed) does not keep the known objects off their places."""
     run = clean(run_tree, Scene([[cup()]], HEADS[:1]), mocks={DETECT_DEBRIS: "failure"}, max_rounds=1)
     assert ids(run, RESTORE) == ["obj1"]
-    assert run.mock(DETECT_DEBRIS).starts == 1
+    assert run.mock(in_look(DETECT_DEBRIS)).starts == 1
 
 
 def test_no_debris_no_vacuuming(run_tree):
     """A view without debris does not start vacuum_regions."""
     run = clean(run_tree, Scene([[cup()]], HEADS[:1]))
     assert run.status is Status.SUCCESS
-    assert run.mock(DETECT_DEBRIS).starts == 1
-    assert run.mock(VACUUM).starts == 0
+    assert run.mock(in_look(DETECT_DEBRIS)).starts == 1
+    assert run.mock(in_look(VACUUM)).starts == 0
 
 
 def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the_verdict(run_tree):
@@ -171,7 +177,7 @@ def test_debris_the_views_miss_is_found_from_a_long_side_and_vacuumed_before_the
     (swept,) = run.mock(SWEEP_VACUUM["+y"]).inputs
     assert swept["debris"] == [behind] and swept["table"] is TABLE
     assert run.mock(SWEEP_VACUUM["-y"]).starts == 0
-    assert first(run, RESTORE) < first(run, SWEEP_VACUUM["+y"]) < first(run, VERIFY)
+    assert first(run, in_look(RESTORE)) < first(run, SWEEP_VACUUM["+y"]) < first(run, VERIFY)
 
 
 def test_the_sweep_sets_objects_aside_only_in_a_round_that_another_may_follow(run_tree):
@@ -211,14 +217,14 @@ def test_an_unsure_recognition_looks_again_from_closer_before_deciding(run_tree)
     only then handles the objects: the unsure one, a known plate, is not taken for rubbish."""
     run = clean(run_tree, Scene([[cup(), plate()]], HEADS[:1], unsure=Counter(obj2=1)))
     assert run.status is Status.SUCCESS
-    assert run.mock(RECOGNIZE).starts == 1
-    assert run.mock(LOOK_CLOSER_DRIVE).starts == 1
-    closer = run.mock(CLOSER)
+    assert run.mock(in_look(RECOGNIZE)).starts == 1
+    assert run.mock(in_look(LOOK_CLOSER_DRIVE)).starts == 1
+    closer = run.mock(in_look(CLOSER))
     assert closer.starts == 1 and closer.inputs[0]["observation"].base == DOCKED
-    assert run.mock("**/look_closer/detect_objects").inputs[0]["observation"].base == DOCKED
-    assert run.mock(MATERIAL).starts == 0
+    assert run.mock(in_look("**/look_closer/detect_objects")).inputs[0]["observation"].base == DOCKED
+    assert run.mock(in_look(MATERIAL)).starts == 0
     assert ids(run, RESTORE) == ["obj1"]
-    assert run.mock(RESTORE).start_ticks[0] > closer.start_ticks[0]
+    assert run.mock(in_look(RESTORE)).start_ticks[0] > closer.start_ticks[0]
 
 
 def test_an_unsure_material_looks_again_with_the_head_then_from_the_nearest_side(run_tree):
@@ -233,14 +239,14 @@ def test_an_unsure_material_looks_again_with_the_head_then_from_the_nearest_side
     assert focus == [(0.2, -0.1), (-0.25, 0.15)]
     closer = [e["value"] for e in run.events("write") if e["node"].endswith("/look_at_it/observe")
               and e["key"].endswith("/discard_rubbish/closer")]
-    head_looks = run.mock(HEAD_LOOK).inputs
+    head_looks = run.mock(in_look(HEAD_LOOK)).inputs
     assert [i["object"].id for i in head_looks] == ["obj3", "obj4"]
     assert len(closer) == 2 and all(i["observation"] is c for i, c in zip(head_looks, closer))
-    assert run.mock(SIDE_STOW).starts == 1
-    assert [p["toward"] for p in run.mock(SIDE_DRIVE).params] == ["$object"]  # the side facing it
-    (side_look,) = run.mock(SIDE_LOOK).inputs
+    assert run.mock(in_look(SIDE_STOW)).starts == 1
+    assert [p["toward"] for p in run.mock(in_look(SIDE_DRIVE)).params] == ["$object"]  # the side facing it
+    (side_look,) = run.mock(in_look(SIDE_LOOK)).inputs
     assert side_look["object"].id == "obj4" and side_look["observation"].base == SIDE
-    thrown = [(i["object"].id, i["object"].material) for i in run.mock(DISCARD).inputs]
+    thrown = [(i["object"].id, i["object"].material) for i in run.mock(in_look(DISCARD)).inputs]
     assert thrown == [("obj3", "paper"), ("obj4", "can")]  # the materials of the sure looks
 
 
@@ -249,7 +255,7 @@ def test_rubbish_whose_material_cannot_be_read_is_not_thrown_into_a_guessed_bin(
     scene = Scene([[rubbish("obj3", (0.2, -0.1)), rubbish("obj4", (-0.25, 0.15))]], HEADS[:1],
                   materials={"obj3": "paper", "obj4": "can"}, unsure_material=Counter(obj3=3))
     run = clean(run_tree, scene, max_rounds=1)
-    assert [run.mock(p).starts for p in (MATERIAL, HEAD_LOOK, SIDE_LOOK)] == [2, 1, 1]
+    assert [run.mock(in_look(p)).starts for p in (MATERIAL, HEAD_LOOK, SIDE_LOOK)] == [2, 1, 1]
     assert ids(run, DISCARD) == ["obj4"]
     assert run.status is Status.FAILURE
 
@@ -264,7 +270,7 @@ def test_rubbish_still_unsure_after_three_looks_goes_into_the_likelier_bin(run_t
     assert run.status is Status.SUCCESS
     looks = [e["node"].split("/")[-2] for e in run.events("write") if e["node"].endswith("/recognize_material")]
     assert looks == ["material", "look_at_it", "from_nearest_side"]
-    (given,) = run.mock(DISCARD).inputs
+    (given,) = run.mock(in_look(DISCARD)).inputs
     assert (given["object"].id, given["object"].material, given["object"].burnable) == ("obj3", "paper", True)
     assert logs(run, "warning") == ["obj3: going on with the likelier bin (paper)"]
 
@@ -287,7 +293,7 @@ def test_rubbish_a_close_look_knows_is_put_back_with_the_known_objects_not_throw
     run = clean(run_tree, scene, mocks={DISCARD: None}, skills={"discard": KnowsTheBox}, max_rounds=1)
     tries = [e for e in run.events("failure") if e["node"].endswith("/discard")]
     assert len(tries) == 1                                    # for good: not retried
-    restored = [i["object"] for i in run.mock(RESTORE).inputs]
+    restored = [i["object"] for i in run.mock(in_look(RESTORE)).inputs]
     assert [(o.id, o.label, o.target) for o in restored] == [("obj7", "white_box", (-0.4, -0.2, 0.5)),
                                                              ("obj1", "red_cup", (0.3, 0.2, 0.0))]
     assert scene.get("obj7").position == (-0.4, -0.2) and scene.get("obj7").in_place
@@ -336,11 +342,11 @@ def test_verdicts_still_unsure_from_closer_are_acted_on(run_tree):
     run = clean(run_tree, scene, mocks={RECOGNIZE_OBJECTS: None},
                 skills={"recognize_objects": unsure("recognize_objects", unsure_verdicts)})
     assert run.status is Status.SUCCESS
-    assert run.mock(LOOK_CLOSER_DRIVE).starts == 1
+    assert run.mock(in_look(LOOK_CLOSER_DRIVE)).starts == 1
     (warning,) = logs(run, "warning")
     assert warning.startswith("going on with unsure verdicts: ") and "red_cup" in warning
     assert ids(run, RESTORE) == ["obj1"]
-    assert run.mock(MATERIAL).starts == 0
+    assert run.mock(in_look(MATERIAL)).starts == 0
 
 
 def test_verdicts_unsure_from_closer_too_are_the_first_looks_with_every_object_it_saw(run_tree):
@@ -357,7 +363,7 @@ def test_verdicts_unsure_from_closer_too_are_the_first_looks_with_every_object_i
 
     run = clean(run_tree, scene, mocks={RECOGNIZE_OBJECTS: None, DETECT_OBJECTS: computed(closer_sees_the_plate_only)},
                 skills={"recognize_objects": unsure("recognize_objects", unsure_verdicts)})
-    assert run.mock(LOOK_CLOSER_DRIVE).starts == 1
+    assert run.mock(in_look(LOOK_CLOSER_DRIVE)).starts == 1
     (warning,) = logs(run, "warning")
     assert "red_cup" in warning and "blue_plate" in warning
     assert ids(run, RESTORE) == ["obj1"]
@@ -381,25 +387,46 @@ def test_verdicts_unsure_from_closer_too_take_the_closer_looks_where_surer(run_t
 
     run = clean(run_tree, scene, mocks={RECOGNIZE_OBJECTS: None},
                 skills={"recognize_objects": unsure("recognize_objects", verdicts)})
-    assert run.mock(LOOK_CLOSER_DRIVE).starts == 1
+    assert run.mock(in_look(LOOK_CLOSER_DRIVE)).starts == 1
     assert ids(run, RESTORE) == ["obj1"]
-    assert run.mock(RESTORE).inputs[0]["object"].label == "red_cup"
-    assert run.mock(DISCARD).starts == 0 and run.mock(MATERIAL).starts == 0
+    assert run.mock(in_look(RESTORE)).inputs[0]["object"].label == "red_cup"
+    assert run.mock(in_look(DISCARD)).starts == 0 and run.mock(in_look(MATERIAL)).starts == 0
 
 
 def test_objects_seen_only_in_part_are_left_to_another_view(run_tree):
     """The first view cuts the cup and a wrapper at its border; the second shows them whole: each is
-    handled once, from the view that shows it whole."""
-    from types import SimpleNamespace
-
-    cut = SimpleNamespace(meta={"partial": True})
-    first = [replace(cup(), detail=cut), replace(rubbish("obj3", (0.4, 0.1)), detail=cut), plate()]
+    handled once, from the view that shows it whole (the looks at where they were cut find them gone)."""
+    first = [cut_off(cup()), cut_off(rubbish("obj3", (0.4, 0.1))), plate()]
     whole = [replace(cup(), id="obj4"), rubbish("obj5", (0.4, 0.1))]   # ids are the observation's own
-    scene = Scene([first, whole], HEADS[:2], materials={"obj5": "paper"})
-    run = clean(run_tree, scene, max_rounds=1)
+    looks = [list(rubbish("obj3", (0.4, 0.1)).position), list(cup().position)]
+    scene = Scene([first, whole, [], []], HEADS[:2] + looks, materials={"obj5": "paper"})
+    run = clean(run_tree, scene, max_rounds=1, views=HEADS[:2])
     assert ids(run, RESTORE) == ["obj4"] and ids(run, DISCARD) == ["obj5"]
-    assert all(i["object"].detail is None for i in run.mock(RESTORE).inputs + run.mock(DISCARD).inputs)
-    assert [i["observation"].head for i in run.mock(MATERIAL).inputs] == [tuple(HEADS[1])]
+    assert run.mock(in_look(VIEW_DETECT, "each_cut")).starts == 2
+    assert ids(run, RESTORE, "each_cut") == [] and ids(run, DISCARD, "each_cut") == []
+    assert all(i["object"].detail is None for i in run.mock(in_look(RESTORE)).inputs + run.mock(in_look(DISCARD)).inputs)
+    assert [i["observation"].head for i in run.mock(in_look(MATERIAL)).inputs] == [tuple(HEADS[1])]
+
+
+def test_an_object_every_view_cuts_is_looked_at_and_handled_from_that_look(run_tree):
+    """The box straddles the two views' borders (both cut it) and the wrapper is cut by the first
+    view's: after the views the head turns at each, and that look, which shows it whole, puts the
+    box back and throws the wrapper away. A look at what was cut does not look for debris; what it
+    finds in place is left, so the second look at the box does nothing."""
+    wrapper = rubbish("obj3", (-0.35, 0.05))
+    views = [[cut_off(box()), cut_off(wrapper), plate()], [cut_off(replace(box(), id="obj4"))]]
+    at_wrapper, at_box = list(wrapper.position), list(box().position)     # the looks at the cut objects
+    looks = [[replace(wrapper, id="obj5")], [replace(box(), id="obj6")]]
+    scene = Scene(views + looks, HEADS[:2] + [at_wrapper, at_box], materials={"obj5": "paper"})
+    run = clean(run_tree, scene, max_rounds=1, views=HEADS[:2])
+    assert ids(run, RESTORE) == [] and ids(run, DISCARD) == []
+    assert ids(run, RESTORE, "each_cut") == ["obj6"] and ids(run, DISCARD, "each_cut") == ["obj5"]
+    assert [i["observation"].head for i in run.mock(in_look(MATERIAL, "each_cut")).inputs] == [tuple(at_wrapper)]
+    assert [i["observation"].head for i in run.mock(in_look(VIEW_DETECT, "each_cut")).inputs] == \
+        [tuple(at_wrapper), tuple(at_box), tuple(at_box)]          # the box was cut by both views
+    assert scene.get("obj6").in_place and "obj5" not in {o.id for view in scene.views for o in view}
+    assert run.mock(in_look(DETECT_DEBRIS, "each_cut")).starts == 0
+    assert run.mock(in_look("**/aim/at_the_view/look_at", "each_cut")).starts == 0
 
 
 def test_a_table_seen_off_its_place_makes_the_robot_relocalise_and_look_again(run_tree):
@@ -407,10 +434,10 @@ def test_a_table_seen_off_its_place_makes_the_robot_relocalise_and_look_again(ru
     run = clean(run_tree, Scene([[cup()]], HEADS[:1], table_moved=1))
     assert run.status is Status.SUCCESS
     assert logs(run, "warning") == ["the table is not where it should be: re-localising"]
-    assert run.mock(RELOCALISE).starts == 1
-    assert run.mock("**/sequence/find_table/selector/relocalise/look_at").starts == 1
-    assert run.mock("**/sequence/find_table/selector/relocalise/detect_table").starts == 1
-    (detection,) = run.mock(VIEW_DETECT).inputs
+    assert run.mock(in_look(RELOCALISE)).starts == 1
+    assert run.mock(in_look("**/sequence/find_table/selector/relocalise/look_at")).starts == 1
+    assert run.mock(in_look("**/sequence/find_table/selector/relocalise/detect_table")).starts == 1
+    (detection,) = run.mock(in_look(VIEW_DETECT)).inputs
     assert detection["observation"].base == RELOCALISED and detection["table"] is TABLE
     assert ids(run, RESTORE) == ["obj1"]
 
@@ -422,7 +449,7 @@ def test_a_table_not_tidy_after_a_round_is_tidied_again(run_tree):
     assert run.status is Status.SUCCESS
     assert run.blackboard["round"] == 2 and logs(run, "info")[1:] == ["round 1", "round 2"]
     assert run.mock(VERIFY).starts == 2
-    assert run.mock(VIEW_DETECT).starts == 2
+    assert run.mock(in_look(VIEW_DETECT)).starts == 2
     assert ids(run, RESTORE) == ["obj1"] * 4 and ids(run, RESTORE_AGAIN) == ["obj1"] * 3
 
 
@@ -439,8 +466,8 @@ def test_a_view_that_fails_does_not_stop_the_other_views(run_tree):
     """The head cannot reach the second view: the first and third are still tidied and the table verified."""
     scene = Scene([[cup()], [bowl()], [box()]], HEADS, unreachable=[HEADS[1]])
     run = clean(run_tree, scene, max_rounds=1)
-    assert run.mock(VIEW_LOOK_AT).starts == 3
-    assert [i["observation"].head for i in run.mock(VIEW_DETECT).inputs] == [tuple(HEADS[0]), tuple(HEADS[2])]
+    assert run.mock(in_look(VIEW_LOOK_AT)).starts == 3
+    assert [i["observation"].head for i in run.mock(in_look(VIEW_DETECT)).inputs] == [tuple(HEADS[0]), tuple(HEADS[2])]
     assert ids(run, RESTORE) == ["obj1", "obj7"]
     assert run.mock(VERIFY).starts == 1
     assert run.status is Status.FAILURE  # the bowl was never seen
@@ -451,12 +478,12 @@ def test_a_tidy_table_succeeds_after_one_round_without_manipulation(run_tree):
     run = clean(run_tree, Scene([[cup(at=(0.3, 0.2))], [], [plate()]], HEADS))
     assert run.status is Status.SUCCESS
     assert run.blackboard["round"] == 1
-    assert run.mock("**/tidy_view/sequence/observe").starts == 3
+    assert run.mock(in_look("**/tidy_view/sequence/observe")).starts == 3
     (verified,) = run.mock(VERIFY).inputs
     assert [o.head for o in verified["observations"]] == [tuple(h) for h in HEADS]
     assert all(o.base == VIEWPOINT for o in verified["observations"])
     for pattern in (RESTORE, DISCARD, VACUUM, MATERIAL, SIDE_STOW, LOOK_CLOSER_DRIVE):
-        assert run.mock(pattern).starts == 0, pattern
+        assert run.mock(in_look(pattern)).starts == 0, pattern
 
 
 def test_when_localisation_fails_the_robot_searches_wider(run_tree):

@@ -68,6 +68,12 @@ SWEEP_VACUUM = {side: f"**/{name}/**/vacuum_regions" for side, name in SIDES.ite
 VERIFY = "**/verify_tidy"
 
 
+def in_look(pattern: str, look: str = "each_view") -> str:
+    """``pattern`` within one of clean_table's two uses of tidy_view: a view's (``each_view``), or a
+    look at an object the views cut at their border (``each_cut``)."""
+    return f"**/{look}/**/{pattern.removeprefix('**/')}"
+
+
 def computed(function: Callable[[Call], tuple[str, dict[str, Any]]]) -> Mock:
     """A mock whose function returns (status, values): what it writes depends on the call.
 
@@ -111,18 +117,19 @@ def load(tree: Path, params: dict[str, Any]) -> dict[str, SkillNode]:
 
 def observers(nodes: dict[str, SkillNode]) -> dict[str, Mock]:
     """A mock for each ``observe`` node: a frame per head pose of its ``heads``, or one from the
-    head as the view left it, taken from where the robot stands; ``append`` keeps the earlier ones."""
-    def observer(heads: list[list[float]], append: bool) -> Mock:
+    head as the view left it, taken from where the robot stands; ``append`` keeps the earlier ones.
+    A look at a cut object (tidy_view focused) has the table point it looks at for its head pose."""
+    def observer(heads: list[list[float]], append: bool, focused: bool) -> Mock:
         def observe(call: Call) -> tuple[str, dict[str, Any]]:
             bb = call.blackboard
-            here = heads or [bb["view"] if "view" in bb else bb["head"]]   # tidy_view's, debris_from_side's
+            here = heads or [bb["focus"] if focused else bb["view"] if "view" in bb else bb["head"]]
             frames = [Observation(frame=None, base=bb["robot_pose"], head=tuple(head), stamp=call.time)
                       for head in here]
             before = list(call.inputs["observations"]) if append else []
             return "success", {"observation": frames[-1], "observations": before + frames}
         return computed(observe)
 
-    return {path: observer(node.params.heads, node.params.append)
+    return {path: observer(node.params.heads, node.params.append, "/each_cut/" in path)
             for path, node in nodes.items() if node.yaml_name == "observe"}
 
 
