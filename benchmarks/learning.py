@@ -127,8 +127,10 @@ def main(argv=None) -> int:
     p.add_argument("--json", type=Path)
     args = p.parse_args(argv)
     n = 4 if args.quick else args.episodes
+    # a fresh process per episode: one that ran others before learned differently (seed 43's tea box,
+    # 1 deg off alone, was learned 22 deg turned after other episodes in its process)
     with tempfile.TemporaryDirectory() as tmp, ProcessPoolExecutor(
-            args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            args.jobs, mp_context=multiprocessing.get_context("spawn"), max_tasks_per_child=1) as pool:
         episodes = list(pool.map(episode, range(args.seed, args.seed + n), [args.within] * n,
                                  [args.yaw_within] * n, [Path(tmp)] * n))
     print(table(episodes))
