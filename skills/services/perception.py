@@ -643,7 +643,7 @@ class Perception:
                 features = [extractor.of_object(tables[k][0].detail.color, obj) for k, obj in cluster.members]
                 self.db.add_object(chosen[i], features, category=f"table:{name}", replace=replace,
                                    meta={"table": name, "views": len(features), "height": cluster.height})
-                learned.append(LearnedObject(chosen[i], cluster.position, cluster.yaw, cluster.yaw_period,
+                learned.append(LearnedObject(chosen[i], cluster.centre, cluster.yaw, cluster.yaw_period,
                                              len(features)))
             samples = []
             for obs, t, found in tables[:front]:
@@ -1048,7 +1048,19 @@ class _Cluster:
 
     @property
     def position(self) -> tuple[float, float]:
+        """Where the views see it, on average: what later views are associated by."""
         xy = np.mean([o.position for _, o in self.members], axis=0)
+        return float(xy[0]), float(xy[1])
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        """Its place as learned: the members' positions averaged, each weighted by its footprint's
+        area, as a view that shows more of the object places it better (from the table's end a box
+        shows a strip of its near side, centred centimetres short of its centre: seed 24's tea box
+        was learned 3.3 cm off). Association keeps the plain mean, so which views make one object
+        is as before."""
+        areas = [max(float(o.size[0] * o.size[1]), 1e-6) for _, o in self.members]
+        xy = np.average([o.position for _, o in self.members], axis=0, weights=areas)
         return float(xy[0]), float(xy[1])
 
     @property

@@ -101,6 +101,19 @@ def test_the_views_from_beside_the_table_add_what_they_alone_show_but_no_slice_o
     assert len(tables) == 4
 
 
+def test_a_box_is_learned_where_the_views_that_see_most_of_it_place_it():
+    """Seed 24's tea box (centre y 0.12): the views from the table's end see a strip of its near side
+    5 cm short of its centre, those from closer and beside see it nearly whole; an even mean of the
+    views puts it 3.4 cm off (past the cleaning task's 3 cm), the mean weighted by footprint area 2.2 cm."""
+    strip, whole = dict(size=(0.076, 0.034, 0.074), period=math.pi), dict(size=(0.15, 0.09, 0.074), period=math.pi)
+    box = _Cluster([(0, _object(-0.118, 0.069, **strip)), (1, _object(-0.128, 0.069, **strip)),
+                    (2, _object(-0.096, 0.095, **whole)), (3, _object(-0.106, 0.112, **whole))])
+    assert box.centre[1] == pytest.approx(0.098, abs=0.001)
+    assert abs(box.centre[1] - 0.12) < abs(box.position[1] - 0.12) - 0.01      # the plain mean associates
+    same = _Cluster([(0, _object(0.1, 0.0)), (1, _object(0.2, 0.0))])     # views that see alike: the plain mean
+    assert same.centre == pytest.approx((0.15, 0.0))
+
+
 def test_a_detection_spanning_two_objects_seen_apart_elsewhere_is_dropped():
     mug, jar = _Cluster([(0, _object(0.18, -0.11)), (1, _object(0.18, -0.11))]), _Cluster([(1, _object(0.45, -0.12))])
     merged = _Cluster([(0, _object(0.31, -0.115, size=(0.33, 0.08, 0.1), period=math.pi))])
