@@ -1118,7 +1118,10 @@ class _Cluster:
 
     @property
     def yaw(self) -> float:
-        """Circular mean of the members' yaws modulo the object's symmetry (0 for round things).
+        """Circular mean of the members' yaws modulo the object's symmetry (0 for round things), each
+        weighted by its footprint's area, as :attr:`centre` is: a strip of a box's near side has the
+        heading of that side, which may be its short one (seed 24's tea box: strips at 5 deg, the
+        views that saw most of it at 43, as it stands; the even mean was 22, this 31).
 
         A mug's is that of the views that saw its handle: the others' yaw is noise.
         """
@@ -1127,8 +1130,9 @@ class _Cluster:
             return 0.0
         members = [o for _, o in self.members if o.yaw_period == TURN] if period == TURN else self._headed(period)
         k = 2 * math.pi / period
-        s = sum(math.sin(k * o.yaw) for o in members)
-        c = sum(math.cos(k * o.yaw) for o in members)
+        areas = [max(float(o.size[0] * o.size[1]), 1e-6) for o in members]
+        s = sum(a * math.sin(k * o.yaw) for a, o in zip(areas, members))
+        c = sum(a * math.cos(k * o.yaw) for a, o in zip(areas, members))
         return float(math.atan2(s, c) / k)
 
 

@@ -101,15 +101,20 @@ def test_the_views_from_beside_the_table_add_what_they_alone_show_but_no_slice_o
     assert len(tables) == 4
 
 
-def test_a_box_is_learned_where_the_views_that_see_most_of_it_place_it():
-    """Seed 24's tea box (centre y 0.12): the views from the table's end see a strip of its near side
-    5 cm short of its centre, those from closer and beside see it nearly whole; an even mean of the
-    views puts it 3.4 cm off (past the cleaning task's 3 cm), the mean weighted by footprint area 2.2 cm."""
-    strip, whole = dict(size=(0.076, 0.034, 0.074), period=math.pi), dict(size=(0.15, 0.09, 0.074), period=math.pi)
-    box = _Cluster([(0, _object(-0.118, 0.069, **strip)), (1, _object(-0.128, 0.069, **strip)),
-                    (2, _object(-0.096, 0.095, **whole)), (3, _object(-0.106, 0.112, **whole))])
-    assert box.centre[1] == pytest.approx(0.098, abs=0.001)
-    assert abs(box.centre[1] - 0.12) < abs(box.position[1] - 0.12) - 0.01      # the plain mean associates
+def test_a_box_is_learned_where_and_as_the_views_that_see_most_of_it_show_it():
+    """Seed 24's tea box as its seven views saw it (centre y 0.12, yaw 0.76 rad as it stands): from
+    the table's end a strip of its near side, short of its centre and with that side's heading, from
+    closer and beside nearly all of it. The even mean puts it 3.1 cm off (past the cleaning task's
+    3 cm) and 21 deg turned; the mean weighted by footprint area 2.0 cm and 13 deg."""
+    views = [((-0.114, 0.069), (0.076, 0.034), 0.08), ((-0.124, 0.069), (0.064, 0.033), 0.08),
+             ((-0.086, 0.099), (0.146, 0.073), 0.43), ((-0.096, 0.090), (0.135, 0.073), 0.29),
+             ((-0.109, 0.075), (0.074, 0.036), 0.35), ((-0.107, 0.110), (0.138, 0.090), 0.77),
+             ((-0.106, 0.112), (0.161, 0.096), 0.75)]
+    box = _Cluster([(k, _object(*xy, yaw=yaw, size=(*footprint, 0.074), period=math.pi))
+                    for k, (xy, footprint, yaw) in enumerate(views)])
+    assert box.yaw_period == math.pi
+    assert box.centre[1] == pytest.approx(0.100, abs=0.001) and box.position[1] == pytest.approx(0.089, abs=0.001)
+    assert box.yaw == pytest.approx(0.54, abs=0.01)        # the even mean: 0.39
     same = _Cluster([(0, _object(0.1, 0.0)), (1, _object(0.2, 0.0))])     # views that see alike: the plain mean
     assert same.centre == pytest.approx((0.15, 0.0))
 
