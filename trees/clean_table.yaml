@@ -80,8 +80,9 @@ root:
                               max_table_offset: ${max_table_offset}
                               grasp_attempts: ${grasp_attempts}
                             remap: {view: $view, robot_pose: $robot_pose, cut: $cut}
-                    # An object that a view cut at its border is left to a view that shows it whole; where
-                    # none did (it straddles two views, or stands at the near edge), the head looks at it.
+                    # An object a view cut at its border is left to a view that shows it whole; none may
+                    # (it straddles two views, or stands at the near edge), so the head then looks at
+                    # each place where one was cut, and that look is tidied (what was tidied since stays).
                     - for_each:
                         name: each_cut
                         items: cut
