@@ -1059,8 +1059,8 @@ class _Cluster:
         shows a strip of its near side, centred centimetres short of its centre: seed 24's tea box
         was learned 3.3 cm off). Association keeps the plain mean, so which views make one object
         is as before."""
-        areas = [max(float(o.size[0] * o.size[1]), 1e-6) for _, o in self.members]
-        xy = np.average([o.position for _, o in self.members], axis=0, weights=areas)
+        xy = np.average([o.position for _, o in self.members], axis=0,
+                        weights=[_footprint_area(o) for _, o in self.members])
         return float(xy[0]), float(xy[1])
 
     @property
@@ -1130,10 +1130,14 @@ class _Cluster:
             return 0.0
         members = [o for _, o in self.members if o.yaw_period == TURN] if period == TURN else self._headed(period)
         k = 2 * math.pi / period
-        areas = [max(float(o.size[0] * o.size[1]), 1e-6) for o in members]
-        s = sum(a * math.sin(k * o.yaw) for a, o in zip(areas, members))
-        c = sum(a * math.cos(k * o.yaw) for a, o in zip(areas, members))
+        s = sum(_footprint_area(o) * math.sin(k * o.yaw) for o in members)
+        c = sum(_footprint_area(o) * math.cos(k * o.yaw) for o in members)
         return float(math.atan2(s, c) / k)
+
+
+def _footprint_area(obj: TableObject) -> float:
+    """How much of an object a view shows, for weighting that view (m^2, never 0)."""
+    return max(float(obj.size[0] * obj.size[1]), 1e-6)
 
 
 YAW_NOISE = math.radians(20.0)     # yaws of one box's footprint seen from several views agree to within this

@@ -122,6 +122,7 @@ def observers(nodes: dict[str, SkillNode]) -> dict[str, Mock]:
     def observer(heads: list[list[float]], append: bool, focused: bool) -> Mock:
         def observe(call: Call) -> tuple[str, dict[str, Any]]:
             bb = call.blackboard
+            # tidy_view's (at a view, or at a cut object), debris_from_side's
             here = heads or [bb["focus"] if focused else bb["view"] if "view" in bb else bb["head"]]
             frames = [Observation(frame=None, base=bb["robot_pose"], head=tuple(head), stamp=call.time)
                       for head in here]
