@@ -142,7 +142,7 @@ root:
         child:
           selector:
             - check: {condition: "object.label is None", name: is_rubbish}    # thrown away already
-            - check: {condition: "object.in_place is True", name: in_place}
+            - check: {condition: "object.in_place is True", name: in_place}     # nothing to do, nor to look at
             - sequence:
                 name: seen_in_part
                 children:
