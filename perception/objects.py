@@ -62,6 +62,7 @@ pixels: colour masks are carved in order of range.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -93,6 +94,8 @@ class TableObject:
     yaw_period: float               # the yaw matters modulo this (0 = not at all: a can, a dish)
     meta: dict = field(default_factory=dict)
     box_yaw: float = 0.0            # its yaw should it be a box, whatever its period (perception.heading)
+    sight: float = 0.0              # table-frame direction from the camera to it (rad): a round top's
+                                    # rectangle lines up with it, a box's with the box
 
     @property
     def centroid(self) -> np.ndarray:
@@ -430,8 +433,8 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
     top = _top_points(cloud.world[crop], table, inside, heights, p.top_band)
     top_rect = cv2.minAreaRect(top)
     (cx, cy), _, _ = top_rect
-    facing = heading(top, top_rect, in_table, table.to_table(cloud.origin[None])[0, :2],
-                     (max(w, h), min(w, h), roundness), p.handle, p.box_top)
+    camera = table.to_table(cloud.origin[None])[0, :2]
+    facing = heading(top, top_rect, in_table, camera, (max(w, h), min(w, h), roundness), p.handle, p.box_top)
     color_mask = color_box = None
     if registration is not None:
         color_mask, color_box = registration.color_region(mask, p.color_margin, tof_box)
@@ -440,7 +443,7 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
         color_box=color_box, position=np.array([cx, cy]), yaw=facing.yaw,
         size=(float(max(w, h)), float(min(w, h)), float(np.nanmax(heights[inside]))),
         roundness=roundness, range=float(np.median(cloud.ranges[crop][inside])),
-        yaw_period=facing.period, box_yaw=facing.box_yaw)
+        yaw_period=facing.period, box_yaw=facing.box_yaw, sight=float(math.atan2(cy - camera[1], cx - camera[0])))
 
 
 def _top_points(world, table, mask, height, band: tuple[float, float]) -> np.ndarray:

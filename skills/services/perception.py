@@ -1081,7 +1081,15 @@ class _Cluster:
 
     @property
     def yaw_period(self) -> float:
-        """The footprint's symmetry: a whole turn if two views agree on a handle (or the one view
+        """The object's symmetry: its footprints' (:meth:`_footprint_period`), unless they call it
+        round and its tops say it is a square box (:meth:`_square_tops`): a 7 cm carton's tall
+        sides make its footprints hardly longer than wide, and a cube seen corner-on smears round;
+        of the 21 square boxes of the learning benchmark's seeds 0-49, 11 were learned round."""
+        period = self._footprint_period()
+        return math.pi / 2 if period == 0.0 and self._square_tops() else period
+
+    def _footprint_period(self) -> float:
+        """The footprints' symmetry: a whole turn if two views agree on a handle (or the one view
         there is saw one); else the most seen, unless its yaw cannot be trusted (then 0, round).
 
         One view's handle among several is not enough: a block's corner once passed for one, and
@@ -1111,6 +1119,26 @@ class _Cluster:
             return 0.0      # hardly longer than wide: the yaw of such a footprint is noise
         return period
 
+    def _square_tops(self) -> bool:
+        """Whether the views' tops agree on a square box's heading that the line of sight does not explain.
+
+        The top's rectangle (``box_yaw``) of a box has the box's heading from
+        every side; a round top's lines up with the line of sight instead, so
+        from views along one direction a can's agree too (seed 17's lemon
+        can: within 1 deg over five views, each within 2 deg of its line of
+        sight). So the tops must agree in the table frame, and either not
+        line up with the lines of sight or agree three times better than
+        their angles to them (seed 6's tall cup: 2.5 deg against 5.5; seed
+        9's cube, whose nearer views saw it along a diagonal: 3.7 against 12).
+        """
+        members = [o for _, o in self.members]
+        if len(members) < SQUARE_TOPS_VIEWS:
+            return False
+        spread = _spread([o.box_yaw for o in members], math.pi / 2)
+        along = [o.box_yaw - o.sight for o in members]
+        return spread <= SQUARE_TOPS_NOISE and (
+            abs(_circular_mean(along, math.pi / 2)) > SIGHT_ALIGNED or 3 * spread < _spread(along, math.pi / 2))
+
     def _headed(self, period: float) -> list[TableObject]:
         """The members whose yaw means something modulo ``period``: not a round view's (its yaw is a
         placeholder 0), nor a square view's when the object is oblong (its yaw is modulo a quarter turn)."""
@@ -1123,16 +1151,17 @@ class _Cluster:
         heading of that side, which may be its short one (seed 24's tea box: strips at 5 deg, the
         views that saw most of it at 43, as it stands; the even mean was 22, this 31).
 
-        A mug's is that of the views that saw its handle: the others' yaw is noise.
+        A mug's is that of the views that saw its handle: the others' yaw is
+        noise. A square box known by its tops alone has its tops' heading.
         """
-        period = self.yaw_period
+        period = self._footprint_period()
+        if period == 0.0 and self._square_tops():
+            members = [o for _, o in self.members]
+            return _circular_mean([o.box_yaw for o in members], math.pi / 2, [_footprint_area(o) for o in members])
         if period <= 0:
             return 0.0
         members = [o for _, o in self.members if o.yaw_period == TURN] if period == TURN else self._headed(period)
-        k = 2 * math.pi / period
-        s = sum(_footprint_area(o) * math.sin(k * o.yaw) for o in members)
-        c = sum(_footprint_area(o) * math.cos(k * o.yaw) for o in members)
-        return float(math.atan2(s, c) / k)
+        return _circular_mean([o.yaw for o in members], period, [_footprint_area(o) for o in members])
 
 
 def _footprint_area(obj: TableObject) -> float:
@@ -1141,6 +1170,17 @@ def _footprint_area(obj: TableObject) -> float:
 
 
 YAW_NOISE = math.radians(20.0)     # yaws of one box's footprint seen from several views agree to within this
+SQUARE_TOPS_VIEWS = 3              # views of a square box's tops it takes to know it by them (_Cluster._square_tops)
+SQUARE_TOPS_NOISE = math.radians(6.0)   # ... whose headings agree to within this (a cube's: 1-6 deg; cans': 1-30)
+SIGHT_ALIGNED = math.radians(8.0)  # ... and, on average, are further than this from their lines of sight
+
+
+def _circular_mean(angles: Sequence[float], period: float, weights: Sequence[float] | None = None) -> float:
+    """The (weighted) circular mean of angles modulo ``period``, in [-period / 2, period / 2]."""
+    k = 2 * math.pi / period
+    w = np.ones(len(angles)) if weights is None else np.asarray(weights, dtype=float)
+    a = k * np.asarray(angles, dtype=float)
+    return float(math.atan2(float(np.sum(w * np.sin(a))), float(np.sum(w * np.cos(a)))) / k)
 
 
 def _spread(yaws: Sequence[float], period: float) -> float:

@@ -55,9 +55,10 @@ def test_certainty_is_zero_at_the_threshold_and_one_at_certainty():
     assert 0 < certainty(0.5, T) < 1
 
 
-def _object(x, y, yaw=0.0, size=(0.06, 0.06, 0.1), period=0.0):
+def _object(x, y, yaw=0.0, size=(0.06, 0.06, 0.1), period=0.0, box_yaw=None, sight=0.0):
     return TableObject(np.zeros((20, 3)), np.zeros((2, 2), bool), (0, 0, 1, 1), None, None, np.array([x, y]), yaw,
-                       size, 0.78 if period == 0 else 1.0, 1.0, period)
+                       size, 0.78 if period == 0 else 1.0, 1.0, period,
+                       box_yaw=yaw if box_yaw is None else box_yaw, sight=sight)
 
 
 def test_views_of_one_object_join_across_viewpoints_and_neighbours_stay_apart():
@@ -133,6 +134,27 @@ def test_a_round_thing_stays_round_when_some_views_see_it_boxy():
     box = _Cluster([(k, _object(0, 0, yaw=yaw, size=(0.2, 0.1, 0.1), period=math.pi))
                     for k, yaw in enumerate((0.1, 0.1 + math.pi, 0.12))])
     assert box.yaw_period == math.pi and box.yaw == pytest.approx(0.1067, abs=1e-3)   # modulo pi
+
+
+def test_a_square_box_is_known_by_its_tops_where_its_footprints_look_round():
+    """Seed 27's juice carton (7 x 7 x 20 cm, standing at -0.61 rad) as its five views saw it: its
+    tall sides make the footprints hardly longer than wide (learned round before), but the tops'
+    rectangles agree on its heading from sides 120 deg apart. Seed 5's cola can: its tops agree
+    nearly as well, each along its line of sight, so it stays round."""
+    carton = [((0.102, 0.080), math.pi, -0.559, -0.559, 0.279), ((0.104, 0.078), 2 * math.pi, -0.985, 1.015, 0.252),
+              ((0.087, 0.074), math.pi, -0.621, -0.621, 0.328), ((0.080, 0.078), math.pi / 2, -0.592, 0.978, -1.883),
+              ((0.132, 0.089), math.pi, -0.658, -0.658, -1.833)]
+    box = _Cluster([(k, _object(0, 0, yaw=yaw, size=(*footprint, 0.204), period=period, box_yaw=top, sight=sight))
+                    for k, (footprint, period, yaw, top, sight) in enumerate(carton)])
+    assert box._footprint_period() == 0.0          # as before: hardly longer than wide
+    assert box.yaw_period == math.pi / 2 and box.yaw == pytest.approx(-0.61, abs=0.02)
+    can = [((0.057, 0.053), 0.0, -1.520, 0.050), ((0.081, 0.063), math.pi, 0.054, 0.065),
+           ((0.069, 0.061), math.pi, 0.127, 0.038), ((0.079, 0.065), 0.0, -1.269, -1.249)]
+    cola = _Cluster([(k, _object(0, 0, yaw=0.0 if period == 0 else top, size=(*footprint, 0.12), period=period,
+                                 box_yaw=top, sight=sight)) for k, (footprint, period, top, sight) in enumerate(can)])
+    assert cola.yaw_period == 0.0 and cola.yaw == 0.0
+    two = _Cluster(box.members[:2])                 # two views are too few to know a box by its tops
+    assert two.yaw_period != math.pi / 2
 
 
 def test_a_mug_s_yaw_is_that_of_the_views_that_saw_its_handle():
