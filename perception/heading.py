@@ -42,6 +42,7 @@ class Heading:
     period: float     # the yaw matters modulo this: pi / 2 square box, pi box, 2 pi mug, 0 round
     box_yaw: float    # the top's rectangle's long side (mod pi), whatever the period: the yaw of
                       # one known to be a box that this view sees round (a cube's smeared corner)
+    top_fill: float   # the share of that rectangle the top's points fill (below DISC: a part of a top)
 
 
 @dataclass
@@ -94,13 +95,13 @@ def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
                   else cv2.minEnclosingCircle(top32)[1])
         handle = _handle(centre, radius, points, camera, search)
         if handle is not None:
-            return Heading(handle, 2 * math.pi, box_yaw)
+            return Heading(handle, 2 * math.pi, box_yaw, top_fill)
     if fill < ROUND and width > NEARLY_ROUND * length:
         if box_top is None or top_fill < box_top:
-            return Heading(0.0, 0.0, box_yaw)
-        return Heading(wrap_yaw(long_side, math.pi / 2), math.pi / 2, box_yaw)   # a cube's corner smeared round
+            return Heading(0.0, 0.0, box_yaw, top_fill)
+        return Heading(wrap_yaw(long_side, math.pi / 2), math.pi / 2, box_yaw, top_fill)   # a cube's corner smeared round
     period = math.pi / 2 if width > SQUARE * length else math.pi
-    return Heading(wrap_yaw(long_side, period), period, box_yaw)
+    return Heading(wrap_yaw(long_side, period), period, box_yaw, top_fill)
 
 
 def wrap_yaw(yaw: float, period: float) -> float:

@@ -96,6 +96,7 @@ class TableObject:
     box_yaw: float = 0.0            # its yaw should it be a box, whatever its period (perception.heading)
     sight: float = 0.0              # table-frame direction from the camera to it (rad): a round top's
                                     # rectangle lines up with it, a box's with the box
+    top_fill: float = 1.0           # the share of the top's rectangle its points fill (perception.heading)
 
     @property
     def centroid(self) -> np.ndarray:
@@ -443,7 +444,8 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
         color_box=color_box, position=np.array([cx, cy]), yaw=facing.yaw,
         size=(float(max(w, h)), float(min(w, h)), float(np.nanmax(heights[inside]))),
         roundness=roundness, range=float(np.median(cloud.ranges[crop][inside])),
-        yaw_period=facing.period, box_yaw=facing.box_yaw, sight=float(math.atan2(cy - camera[1], cx - camera[0])))
+        yaw_period=facing.period, box_yaw=facing.box_yaw,
+        sight=float(math.atan2(cy - camera[1], cx - camera[0])), top_fill=float(facing.top_fill))
 
 
 def _top_points(world, table, mask, height, band: tuple[float, float]) -> np.ndarray:

@@ -56,7 +56,7 @@ from threadpoolctl import threadpool_limits
 
 from perception.debris import TableModel, TableModelParams
 from perception.frame import Frame
-from perception.heading import wrap_yaw
+from perception.heading import DISC, wrap_yaw
 from perception.material import MaterialResult
 from perception.objects import Extraction, TableObject, extract_objects
 from perception.plane import Constraint
@@ -1131,13 +1131,18 @@ class _Cluster:
         their angles to them (seed 6's tall cup: 2.5 deg against 5.5; seed
         9's cube, whose nearer views saw it along a diagonal: 3.7 against 12).
         """
-        members = [o for _, o in self.members]
+        members = self._whole_tops()
         if len(members) < SQUARE_TOPS_VIEWS:
             return False
         spread = _spread([o.box_yaw for o in members], math.pi / 2)
         along = [o.box_yaw - o.sight for o in members]
         return spread <= SQUARE_TOPS_NOISE and (
             abs(_circular_mean(along, math.pi / 2)) > SIGHT_ALIGNED or 3 * spread < _spread(along, math.pi / 2))
+
+    def _whole_tops(self) -> list[TableObject]:
+        """The members whose top fills as much of its rectangle as a disc does at least: one filling
+        less is a part of a top (a carton's corner seen alone), whose rectangle has no heading."""
+        return [o for _, o in self.members if o.top_fill >= DISC]
 
     def _headed(self, period: float) -> list[TableObject]:
         """The members whose yaw means something modulo ``period``: not a round view's (its yaw is a
@@ -1156,7 +1161,7 @@ class _Cluster:
         """
         period = self._footprint_period()
         if period == 0.0 and self._square_tops():
-            members = [o for _, o in self.members]
+            members = self._whole_tops()
             return _circular_mean([o.box_yaw for o in members], math.pi / 2, [_footprint_area(o) for o in members])
         if period <= 0:
             return 0.0

@@ -55,10 +55,10 @@ def test_certainty_is_zero_at_the_threshold_and_one_at_certainty():
     assert 0 < certainty(0.5, T) < 1
 
 
-def _object(x, y, yaw=0.0, size=(0.06, 0.06, 0.1), period=0.0, box_yaw=None, sight=0.0):
+def _object(x, y, yaw=0.0, size=(0.06, 0.06, 0.1), period=0.0, box_yaw=None, sight=0.0, top_fill=0.8):
     return TableObject(np.zeros((20, 3)), np.zeros((2, 2), bool), (0, 0, 1, 1), None, None, np.array([x, y]), yaw,
                        size, 0.78 if period == 0 else 1.0, 1.0, period,
-                       box_yaw=yaw if box_yaw is None else box_yaw, sight=sight)
+                       box_yaw=yaw if box_yaw is None else box_yaw, sight=sight, top_fill=top_fill)
 
 
 def test_views_of_one_object_join_across_viewpoints_and_neighbours_stay_apart():
@@ -155,6 +155,19 @@ def test_a_square_box_is_known_by_its_tops_where_its_footprints_look_round():
     assert cola.yaw_period == 0.0 and cola.yaw == 0.0
     two = _Cluster(box.members[:2])                 # two views are too few to know a box by its tops
     assert two.yaw_period != math.pi / 2
+
+
+def test_a_top_seen_in_part_does_not_count_for_a_square_box_s_heading():
+    """Seed 42's 6 cm cube (standing at -0.21 rad): two of its six views see only a part of its top
+    (filling 0.65 of the rectangle, less than a disc), at headings 20 and 60 deg off the others."""
+    views = [((0.064, 0.060), 0.0, -0.269, -0.137, 0.79), ((0.057, 0.040), math.pi, 1.024, -0.120, 0.65),
+             ((0.064, 0.060), math.pi / 2, -0.130, -0.162, 0.93), ((0.065, 0.065), 0.0, -0.187, -0.137, 0.65),
+             ((0.077, 0.073), 0.0, 1.328, -1.404, 0.79), ((0.075, 0.066), math.pi / 2, -0.140, -1.372, 0.92)]
+    cube = _Cluster([(k, _object(0, 0, yaw=top if period else 0.0, size=(*footprint, 0.06), period=period, box_yaw=top,
+                                 sight=sight, top_fill=fill))
+                     for k, (footprint, period, top, sight, fill) in enumerate(views)])
+    assert cube._footprint_period() == 0.0
+    assert cube.yaw_period == math.pi / 2 and cube.yaw == pytest.approx(-0.21, abs=0.03)
 
 
 def test_a_mug_s_yaw_is_that_of_the_views_that_saw_its_handle():
