@@ -9,11 +9,14 @@ footprint of all visible points leans towards the camera and takes in the
 TOF's mixed pixels behind the far edge. A round footprint has no heading,
 unless a handle sticks out of the top's circle below the rim (a mug): the
 direction of the points outside the circle at the handle's height gives
-the heading over a whole turn. The circle's radius is a percentile of the
-top's points' distances from its centre: their enclosing circle takes in
-the rim's noisy outliers and came out 1-1.7 cm too wide, which left only
-the outer few millimetres of a 2.8 cm handle beyond it (``handles`` in
-docs/benchmarks.md).
+the heading over a whole turn (and, by looser rules, a *hint* of one: a
+handle seen edge-on shows a few points in each view, too few to believe
+alone, that views from several sides agree on; learning weighs the hints,
+``skills.services.perception``). The circle's radius is a percentile of
+the top's points' distances from its centre: their enclosing circle takes
+in the rim's noisy outliers and came out 1-1.7 cm too wide, which left
+only the outer few millimetres of a 2.8 cm handle beyond it (``handles``
+in docs/benchmarks.md).
 
 Surprises: the mixed pixels behind the far edge float at every height
 between the top and the table, and there they look like a handle. Points
@@ -43,6 +46,9 @@ class Heading:
     box_yaw: float    # the top's rectangle's long side (mod pi), whatever the period: the yaw of
                       # one known to be a box that this view sees round (a cube's smeared corner)
     top_fill: float   # the share of that rectangle the top's points fill (below DISC: a part of a top)
+    hint: float | None = None   # where something sticks out of a roundish top, by looser rules than a
+                                # handle's (HandleSearch.hint_*): too little for one view, enough when
+                                # views from several sides agree on it (a handle seen edge-on)
 
 
 @dataclass
@@ -59,6 +65,10 @@ class HandleSearch:
     behind: float = math.radians(50.0)   # half-angle of the cone behind the object that cannot show one
     share: float = 0.7             # of the points outside the circle (and not behind) that must be the handle's
     min_height: float = 0.06       # m: nothing lower has a handle (a tuna can's far rim looked like one)
+    hint_points: int = 3           # points that make a hint (Heading.hint)
+    hint_top: float = 0.45         # a top this nearly as wide as long may give one (a mug's seen with its
+                                   # handle edge-on: 0.49-0.78)
+    hint_fill: float = 0.9         # ... filling less of its rectangle than this (that mug's: 0.73-0.87)
 
 
 ROUND = 0.85        # a footprint filling less of its rectangle than this, and nearly as wide as long, is round
@@ -88,20 +98,24 @@ def heading(top: np.ndarray, top_rect, points: np.ndarray, camera: np.ndarray,
     long_side = math.radians(angle) if tw >= th else math.radians(angle + 90.0)
     box_yaw = wrap_yaw(long_side, math.pi)
     top_fill = cv2.contourArea(cv2.convexHull(top32)) / max(tw * th, 1e-12)
-    if min(tw, th) > ROUND_TOP * max(tw, th) and DISC <= top_fill < ROUND:
-        search = search or HandleSearch()
+    search = search or HandleSearch()
+    aspect = min(tw, th) / max(tw, th, 1e-12)
+    hint = None
+    if aspect > search.hint_top and DISC <= top_fill < search.hint_fill:
         centre = np.array([cx, cy])
         radius = (float(np.percentile(np.hypot(*(top - centre).T), search.rim)) if search.rim is not None
                   else cv2.minEnclosingCircle(top32)[1])
-        handle = _handle(centre, radius, points, camera, search)
-        if handle is not None:
-            return Heading(handle, 2 * math.pi, box_yaw, top_fill)
+        if aspect > ROUND_TOP and top_fill < ROUND:
+            handle = _handle(centre, radius, points, camera, search, search.min_points)
+            if handle is not None:
+                return Heading(handle, 2 * math.pi, box_yaw, top_fill, handle)
+        hint = _handle(centre, radius, points, camera, search, search.hint_points)
     if fill < ROUND and width > NEARLY_ROUND * length:
         if box_top is None or top_fill < box_top:
-            return Heading(0.0, 0.0, box_yaw, top_fill)
-        return Heading(wrap_yaw(long_side, math.pi / 2), math.pi / 2, box_yaw, top_fill)   # a cube's corner smeared round
+            return Heading(0.0, 0.0, box_yaw, top_fill, hint)
+        return Heading(wrap_yaw(long_side, math.pi / 2), math.pi / 2, box_yaw, top_fill, hint)   # a cube's corner smeared round
     period = math.pi / 2 if width > SQUARE * length else math.pi
-    return Heading(wrap_yaw(long_side, period), period, box_yaw, top_fill)
+    return Heading(wrap_yaw(long_side, period), period, box_yaw, top_fill, hint)
 
 
 def wrap_yaw(yaw: float, period: float) -> float:
@@ -110,8 +124,9 @@ def wrap_yaw(yaw: float, period: float) -> float:
 
 
 def _handle(centre: np.ndarray, radius: float, points: np.ndarray, camera: np.ndarray,
-            s: HandleSearch) -> float | None:
-    """The direction of the handle sticking out of a round top of ``radius``, or None if none is seen."""
+            s: HandleSearch, min_points: int) -> float | None:
+    """The direction of the handle sticking out of a round top of ``radius``, or None if fewer than
+    ``min_points`` stick out together."""
     offset = points[:, :2] - centre
     r = np.hypot(offset[:, 0], offset[:, 1])
     top = float(np.percentile(points[:, 2], 95))
@@ -122,11 +137,11 @@ def _handle(centre: np.ndarray, radius: float, points: np.ndarray, camera: np.nd
     away = math.atan2(*(centre - camera)[::-1])
     angles = np.arctan2(offset[outside, 1], offset[outside, 0])
     angles = angles[np.abs(_wrap(angles - away)) > s.behind]
-    if len(angles) < s.min_points:
+    if len(angles) < min_points:
         return None
     direction = math.atan2(np.sin(angles).sum(), np.cos(angles).sum())
     near = np.abs(_wrap(angles - direction)) <= s.spread
-    if near.sum() < s.min_points or near.mean() < s.share:
+    if near.sum() < min_points or near.mean() < s.share:
         return None      # scattered: no one thing sticks out
     return float(math.atan2(np.sin(angles[near]).sum(), np.cos(angles[near]).sum()))
 

@@ -97,6 +97,7 @@ class TableObject:
     sight: float = 0.0              # table-frame direction from the camera to it (rad): a round top's
                                     # rectangle lines up with it, a box's with the box
     top_fill: float = 1.0           # the share of the top's rectangle its points fill (perception.heading)
+    handle_hint: float | None = None  # table-frame direction of what may be a handle (perception.heading)
 
     @property
     def centroid(self) -> np.ndarray:
@@ -445,7 +446,8 @@ def _describe(cloud, table, mask, height, registration, p) -> TableObject:
         size=(float(max(w, h)), float(min(w, h)), float(np.nanmax(heights[inside]))),
         roundness=roundness, range=float(np.median(cloud.ranges[crop][inside])),
         yaw_period=facing.period, box_yaw=facing.box_yaw,
-        sight=float(math.atan2(cy - camera[1], cx - camera[0])), top_fill=float(facing.top_fill))
+        sight=float(math.atan2(cy - camera[1], cx - camera[0])), top_fill=float(facing.top_fill),
+        handle_hint=facing.hint)
 
 
 def _top_points(world, table, mask, height, band: tuple[float, float]) -> np.ndarray:

@@ -1089,8 +1089,8 @@ class _Cluster:
         return math.pi / 2 if period == 0.0 and self._square_tops() else period
 
     def _footprint_period(self) -> float:
-        """The footprints' symmetry: a whole turn if two views agree on a handle (or the one view
-        there is saw one); else the most seen, unless its yaw cannot be trusted (then 0, round).
+        """The footprints' symmetry: a whole turn if the views show a handle (:meth:`_handle_views`);
+        else the most seen, unless its yaw cannot be trusted (then 0, round).
 
         One view's handle among several is not enough: a block's corner once passed for one, and
         the block was turned 70 deg to face it.
@@ -1104,8 +1104,7 @@ class _Cluster:
         34 deg off), so more views seeing it square outvote those (a can's
         top rarely looks square: ``perception.heading``).
         """
-        handled = [o.yaw for _, o in self.members if o.yaw_period == TURN]
-        if len(handled) >= min(2, len(self.members)) and _spread(handled, TURN) <= YAW_NOISE:
+        if self._handle_views():
             return TURN     # a handle seen, and seen alike: no round thing shows one (perception.heading)
         periods = [float(o.yaw_period) for _, o in self.members if o.yaw_period != TURN]
         round_, square = periods.count(0.0), periods.count(math.pi / 2)
@@ -1118,6 +1117,26 @@ class _Cluster:
         if period == math.pi and np.median([o.size[0] / max(o.size[1], 1e-6) for _, o in self.members]) < 1.3:
             return 0.0      # hardly longer than wide: the yaw of such a footprint is noise
         return period
+
+    def _handle_views(self) -> list[tuple[float, TableObject]]:
+        """The views that show a handle and their directions of it: two views' handles that agree (or
+        the one view's there is), else the hints (``perception.heading``) of HINT_VIEWS views that agree
+        and see it from lines of sight HINT_SIGHTS apart at least; none if the views do not make a mug.
+
+        A handle that points at the camera is seen edge-on: seed 4's red mug showed 3-15 points of it
+        in each of five views, too few (or on a top the handle rules skip) in all, and was learned a
+        box turned 175 deg; the five hints agree within 7 deg, from the table's end and its side. The
+        sides matter: what one corner of a box shows alike to views along one line of sight is not a
+        handle.
+        """
+        handled = [(o.yaw, o) for _, o in self.members if o.yaw_period == TURN]
+        if len(handled) >= min(2, len(self.members)) and _spread([y for y, _ in handled], TURN) <= YAW_NOISE:
+            return handled
+        hinted = [(o.handle_hint, o) for _, o in self.members if o.handle_hint is not None]
+        if (len(hinted) >= HINT_VIEWS and _spread([y for y, _ in hinted], TURN) <= YAW_NOISE
+                and _span([o.sight for _, o in hinted]) >= HINT_SIGHTS):
+            return hinted
+        return []
 
     def _square_tops(self) -> bool:
         """Whether the views' tops agree on a square box's heading that the line of sight does not explain.
@@ -1156,8 +1175,8 @@ class _Cluster:
         heading of that side, which may be its short one (seed 24's tea box: strips at 5 deg, the
         views that saw most of it at 43, as it stands; the even mean was 22, this 31).
 
-        A mug's is that of the views that saw its handle: the others' yaw is
-        noise. A square box known by its tops alone has its tops' heading.
+        A mug's is that of the views that saw its handle (or a hint of it): the
+        others' yaw is noise. A square box known by its tops alone has its tops' heading.
         """
         period = self._footprint_period()
         if period == 0.0 and self._square_tops():
@@ -1165,7 +1184,10 @@ class _Cluster:
             return _circular_mean([o.box_yaw for o in members], math.pi / 2, [_footprint_area(o) for o in members])
         if period <= 0:
             return 0.0
-        members = [o for _, o in self.members if o.yaw_period == TURN] if period == TURN else self._headed(period)
+        if period == TURN:
+            handled = self._handle_views()
+            return _circular_mean([y for y, _ in handled], TURN, [_footprint_area(o) for _, o in handled])
+        members = self._headed(period)
         return _circular_mean([o.yaw for o in members], period, [_footprint_area(o) for o in members])
 
 
@@ -1178,6 +1200,8 @@ YAW_NOISE = math.radians(20.0)     # yaws of one box's footprint seen from sever
 SQUARE_TOPS_VIEWS = 3              # views of a square box's tops it takes to know it by them (_Cluster._square_tops)
 SQUARE_TOPS_NOISE = math.radians(6.0)   # ... whose headings agree to within this (a cube's: 1-6 deg; cans': 1-30)
 SIGHT_ALIGNED = math.radians(8.0)  # ... and, on average, are further than this from their lines of sight
+HINT_VIEWS = 3                     # views whose handle hints agree that make a mug (_Cluster._handle_views)
+HINT_SIGHTS = math.radians(45.0)   # ... seen from lines of sight at least this far apart
 
 
 def _circular_mean(angles: Sequence[float], period: float, weights: Sequence[float] | None = None) -> float:
@@ -1186,6 +1210,11 @@ def _circular_mean(angles: Sequence[float], period: float, weights: Sequence[flo
     w = np.ones(len(angles)) if weights is None else np.asarray(weights, dtype=float)
     a = k * np.asarray(angles, dtype=float)
     return float(math.atan2(float(np.sum(w * np.sin(a))), float(np.sum(w * np.cos(a)))) / k)
+
+
+def _span(angles: Sequence[float]) -> float:
+    """The widest angle (rad, at most pi) between two of ``angles``."""
+    return max((abs(wrap_yaw(a - b, 2 * math.pi)) for a in angles for b in angles), default=0.0)
 
 
 def _spread(yaws: Sequence[float], period: float) -> float:

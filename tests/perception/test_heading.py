@@ -55,6 +55,18 @@ def test_a_round_thing_without_a_handle_has_no_heading():
     assert _heading(top, points).period == 0.0
 
 
+def test_a_handle_too_thin_to_believe_in_one_view_is_a_hint_of_its_direction():
+    """Seen edge-on, a handle shows a few points: too few for a heading, kept as a hint (which views from
+    several sides may confirm, skills.services.perception); a mug without one gives none."""
+    top, points = _mug(None)
+    tip = np.array([[0.058 * math.cos(2.4), 0.058 * math.sin(2.4), z] for z in (0.04, 0.05, 0.06)])
+    h = _heading(top, np.vstack([points, tip]))
+    assert h.period == 0.0
+    assert h.hint == pytest.approx(2.4, abs=math.radians(4))      # from the top's centre, 2 mm off the grid's
+    assert _heading(*_mug(None)).hint is None
+    assert _heading(*_mug(2.4)).hint == pytest.approx(_heading(*_mug(2.4)).yaw)
+
+
 def test_a_box_faces_its_long_side_modulo_half_a_turn_and_a_square_one_a_quarter():
     def box(length, width, yaw):
         grid = np.mgrid[-length / 2:length / 2:0.004, -width / 2:width / 2:0.004].reshape(2, -1).T

@@ -8,10 +8,12 @@ import math
 import numpy as np
 import pytest
 
+from perception.heading import wrap_yaw
 from perception.objects import TableObject
 from skills.services.knowledge import MemorisedTable
 from skills.services.perception import (HeadModel, _Cluster, as_learned, assign, associate, certainty,
                                        scene_object, union_frame, unmerged)
+from skills.types import TURN
 
 T = 0.15   # the unknown threshold
 
@@ -55,10 +57,10 @@ def test_certainty_is_zero_at_the_threshold_and_one_at_certainty():
     assert 0 < certainty(0.5, T) < 1
 
 
-def _object(x, y, yaw=0.0, size=(0.06, 0.06, 0.1), period=0.0, box_yaw=None, sight=0.0, top_fill=0.8):
+def _object(x, y, yaw=0.0, size=(0.06, 0.06, 0.1), period=0.0, box_yaw=None, sight=0.0, top_fill=0.8, hint=None):
     return TableObject(np.zeros((20, 3)), np.zeros((2, 2), bool), (0, 0, 1, 1), None, None, np.array([x, y]), yaw,
                        size, 0.78 if period == 0 else 1.0, 1.0, period,
-                       box_yaw=yaw if box_yaw is None else box_yaw, sight=sight, top_fill=top_fill)
+                       box_yaw=yaw if box_yaw is None else box_yaw, sight=sight, top_fill=top_fill, handle_hint=hint)
 
 
 def test_views_of_one_object_join_across_viewpoints_and_neighbours_stay_apart():
@@ -196,6 +198,26 @@ def test_one_view_s_handle_among_several_does_not_make_a_mug():
     assert _Cluster(list(enumerate(block))).yaw_period != turn
     once = _Cluster([(0, _object(0, 0, yaw=2.0, period=turn))])
     assert once.yaw_period == turn and once.yaw == pytest.approx(2.0)
+
+
+def test_a_handle_seen_edge_on_is_known_by_hints_that_views_from_two_sides_agree_on():
+    """Seed 4's red mug, its handle towards the camera at the table's end: no view saw enough of it for a
+    handle, each a few points of it (hints 153-171 deg), and its footprints, stretched along the lines of
+    sight, made it a box; with the side view's hint it is a mug facing them. Hints along one line of sight
+    alone (a box's corner, seen alike from one side) are not enough, nor two views' hints."""
+    deg = math.radians
+    views = [  # footprint (length, width), box period and yaw, line of sight, hint (table frame, deg)
+        ((0.106, 0.071), -2.8, -2.5, 171), ((0.123, 0.074), -3.6, -1.3, 171), ((0.121, 0.058), -13.2, -3.8, 153),
+        ((0.117, 0.068), -18.6, -1.6, 164), ((0.115, 0.083), -38.3, -70.9, 161)]
+    members = [_object(0, 0, yaw=deg(y), size=(*f, 0.09), period=math.pi, sight=deg(s), hint=deg(h))
+               for f, y, s, h in views]
+    mug = _Cluster(list(enumerate(members)))
+    assert mug.yaw_period == TURN
+    assert abs(wrap_yaw(mug.yaw - deg(169.0), TURN)) < deg(10)          # the truth: 169 deg
+    one_side = _Cluster(list(enumerate(members[:4])))
+    assert one_side.yaw_period == math.pi
+    two = _Cluster([(0, members[0]), (1, members[4])])
+    assert two.yaw_period == math.pi
 
 
 def test_the_union_of_visible_tops_gives_the_table_frame():
