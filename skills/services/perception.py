@@ -1081,12 +1081,29 @@ class _Cluster:
 
     @property
     def yaw_period(self) -> float:
-        """The object's symmetry: its footprints' (:meth:`_footprint_period`), unless they call it
-        round and its tops say it is a square box (:meth:`_square_tops`): a 7 cm carton's tall
-        sides make its footprints hardly longer than wide, and a cube seen corner-on smears round;
-        of the 21 square boxes of the learning benchmark's seeds 0-49, 11 were learned round."""
+        """The object's symmetry (:meth:`_symmetry`)."""
+        return self._symmetry()[0]
+
+    def _symmetry(self) -> tuple[float, bool]:
+        """The object's symmetry, and whether its tops (not its footprints) give its yaw.
+
+        Its footprints' (:meth:`_footprint_period`), unless they call it round
+        or square and its tops agree on an oblong box's heading, or they call
+        it round and its tops agree on a square box's (:meth:`_tops_agree`). A
+        tea box (7 x 12 cm, 7 cm tall) with its long side across the line of
+        sight from the table's end has footprints of 13 x 12 cm, its tall near
+        side stretching them towards the camera: seed 7's, square in two
+        views, was learned square, 89 deg off; its five tops agreed within
+        1.2 deg. A 7 cm carton's tall sides make its footprints hardly longer
+        than wide, and a cube seen corner-on smears round: of the 21 square
+        boxes of the learning benchmark's seeds 0-49, 11 were learned round.
+        """
         period = self._footprint_period()
-        return math.pi / 2 if period == 0.0 and self._square_tops() else period
+        if period in (0.0, math.pi / 2) and self._tops_agree(math.pi):
+            return math.pi, True
+        if period == 0.0 and self._tops_agree(math.pi / 2):
+            return math.pi / 2, True
+        return period, False
 
     def _footprint_period(self) -> float:
         """The footprints' symmetry: a whole turn if the views show a handle (:meth:`_handle_views`);
@@ -1138,8 +1155,9 @@ class _Cluster:
             return hinted
         return []
 
-    def _square_tops(self) -> bool:
-        """Whether the views' tops agree on a square box's heading that the line of sight does not explain.
+    def _tops_agree(self, period: float) -> bool:
+        """Whether the views' tops agree on a box's heading modulo ``period`` that the line of sight
+        does not explain.
 
         The top's rectangle (``box_yaw``) of a box has the box's heading from
         every side; a round top's lines up with the line of sight instead, so
@@ -1149,14 +1167,19 @@ class _Cluster:
         line up with the lines of sight or agree three times better than
         their angles to them (seed 6's tall cup: 2.5 deg against 5.5; seed
         9's cube, whose nearer views saw it along a diagonal: 3.7 against 12).
+        Modulo a half turn a square top's long side is the one noise makes
+        longer: no cube's or carton's tops of 24 seeds agreed so, every
+        oblong box's did (within 0.6-5.5 deg). All the whole tops must agree:
+        letting a third of them disagree made six cubes and cartons oblong,
+        a ball and a jar oblong boxes and a vase and a bottle square ones.
         """
         members = self._whole_tops()
-        if len(members) < SQUARE_TOPS_VIEWS:
+        if len(members) < TOPS_VIEWS:
             return False
-        spread = _spread([o.box_yaw for o in members], math.pi / 2)
+        spread = _spread([o.box_yaw for o in members], period)
         along = [o.box_yaw - o.sight for o in members]
-        return spread <= SQUARE_TOPS_NOISE and (
-            abs(_circular_mean(along, math.pi / 2)) > SIGHT_ALIGNED or 3 * spread < _spread(along, math.pi / 2))
+        return spread <= TOPS_NOISE and (
+            abs(_circular_mean(along, period)) > SIGHT_ALIGNED or 3 * spread < _spread(along, period))
 
     def _whole_tops(self) -> list[TableObject]:
         """The members whose top fills as much of its rectangle as a disc does at least: one filling
@@ -1176,12 +1199,12 @@ class _Cluster:
         views that saw most of it at 43, as it stands; the even mean was 22, this 31).
 
         A mug's is that of the views that saw its handle (or a hint of it): the
-        others' yaw is noise. A square box known by its tops alone has its tops' heading.
+        others' yaw is noise. A box known by its tops has its tops' heading.
         """
-        period = self._footprint_period()
-        if period == 0.0 and self._square_tops():
+        period, by_tops = self._symmetry()
+        if by_tops:
             members = self._whole_tops()
-            return _circular_mean([o.box_yaw for o in members], math.pi / 2, [_footprint_area(o) for o in members])
+            return _circular_mean([o.box_yaw for o in members], period, [_footprint_area(o) for o in members])
         if period <= 0:
             return 0.0
         if period == TURN:
@@ -1197,8 +1220,8 @@ def _footprint_area(obj: TableObject) -> float:
 
 
 YAW_NOISE = math.radians(20.0)     # yaws of one box's footprint seen from several views agree to within this
-SQUARE_TOPS_VIEWS = 3              # views of a square box's tops it takes to know it by them (_Cluster._square_tops)
-SQUARE_TOPS_NOISE = math.radians(6.0)   # ... whose headings agree to within this (a cube's: 1-6 deg; cans': 1-30)
+TOPS_VIEWS = 3                     # views of a box's tops it takes to know it by them (_Cluster._tops_agree)
+TOPS_NOISE = math.radians(6.0)     # ... whose headings agree to within this (a cube's: 1-6 deg; cans': 1-30)
 SIGHT_ALIGNED = math.radians(8.0)  # ... and, on average, are further than this from their lines of sight
 HINT_VIEWS = 3                     # views whose handle hints agree that make a mug (_Cluster._handle_views)
 HINT_SIGHTS = math.radians(45.0)   # ... seen from lines of sight at least this far apart
@@ -1287,20 +1310,26 @@ def unmerged(clusters: list[_Cluster], grow: float = 0.01) -> list[_Cluster]:
 
 
 def as_learned(seen: SceneObject, learned_period: float) -> SceneObject:
-    """``seen`` as the square box it was learned to be, when this view sees it round.
+    """``seen`` as the box it was learned to be, when this view's footprint says less of its heading.
 
     A cube seen with a corner towards the camera smears into a round
     footprint (the TOF's mixed pixels behind the far corner), and from the
-    near side its top's rim can even pass for a handle; its top's
-    rectangle still gives its heading. Only a square box: a can is now and
-    then learned as an oblong one (partial footprints that agree), and
-    given its top's random heading it was turned again every round (seed
-    14's coffee can).
+    near side its top's rim can even pass for a handle; an oblong box with
+    its long side across the line of sight looks square (a tea box's tall
+    near side stretches its footprint towards the camera), and its yaw
+    modulo a quarter turn may be its short side's. Its top's rectangle
+    still gives its heading. Not a box learned oblong and seen round: a can
+    is now and then learned as an oblong one (partial footprints that
+    agree), and given its top's random heading it was turned again every
+    round (seed 14's coffee can).
     """
-    if learned_period != math.pi / 2 or seen.symmetry not in (0.0, TURN) or seen.detail is None:
+    if seen.detail is None:
         return seen
-    return dataclasses.replace(seen, yaw=wrap_yaw(seen.detail.box_yaw, learned_period), yaw_period=learned_period,
-                               shape="box")
+    if (learned_period == math.pi / 2 and seen.symmetry in (0.0, TURN)) or \
+            (learned_period == math.pi and seen.symmetry == math.pi / 2):
+        return dataclasses.replace(seen, yaw=wrap_yaw(seen.detail.box_yaw, learned_period),
+                                   yaw_period=learned_period, shape="box")
+    return seen
 
 
 def _period(placement: Placement, seen: SceneObject) -> float:

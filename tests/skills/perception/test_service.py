@@ -491,6 +491,31 @@ def test_a_view_that_sees_a_learned_box_round_gives_its_top_s_heading():
     assert as_learned(seen, math.pi) is seen                   # learned oblong (perhaps a can): as seen
     oblong = scene_object("obj2", _object(0, 0, yaw=0.3, size=(0.1, 0.05, 0.04), period=math.pi))
     assert as_learned(oblong, math.pi / 2) is oblong           # this view's own heading stands
+    square = scene_object("obj3", _object(0, 0, yaw=math.radians(6.0), size=(0.128, 0.105, 0.07),
+                                          period=math.pi / 2, box_yaw=math.radians(-84.0)))
+    tea_box = as_learned(square, math.pi)                      # learned oblong, its long side across the view
+    assert tea_box.symmetry == pytest.approx(math.pi) and math.degrees(tea_box.yaw) == pytest.approx(-84.0)
+
+
+def test_an_oblong_box_whose_footprints_look_square_is_known_by_its_tops():
+    """Seed 7's tea box (7 x 12 cm, 7 cm tall, at -85.7 deg) from the table's end, its long side across the
+    lines of sight: footprints 13 x 8-12 cm, square in two views, round in one; it was learned square, its
+    yaw modulo a quarter turn 89 deg off. Its five tops agree on -83 to -86 deg. A cube's tops agree only
+    modulo a quarter turn (their long sides are noise's): it stays square."""
+    deg = math.radians
+    views = [  # footprint (length, width), period, yaw, top's heading, top's fill, line of sight (deg)
+        ((0.129, 0.120), math.pi / 2, 3.9, -86.1, 0.94, -7.4), ((0.126, 0.108), 0.0, 0.0, -82.8, 0.73, -5.7),
+        ((0.130, 0.103), math.pi, -85.3, -85.3, 0.87, -9.2), ((0.128, 0.105), math.pi / 2, 6.0, -84.0, 0.85, -9.1),
+        ((0.131, 0.085), math.pi, -83.3, -83.3, 0.92, -7.4)]
+    tea_box = _Cluster([(k, _object(0, 0, yaw=deg(y), size=(*f, 0.073), period=p, box_yaw=deg(b), top_fill=t,
+                                    sight=deg(s))) for k, (f, p, y, b, t, s) in enumerate(views)])
+    assert tea_box._footprint_period() != math.pi
+    assert tea_box.yaw_period == math.pi
+    assert abs(wrap_yaw(tea_box.yaw - deg(-85.7), math.pi)) < deg(3)
+    cube = _Cluster([(k, _object(0, 0, yaw=deg(5.0), size=(0.08, 0.075, 0.06), period=math.pi / 2,
+                                 box_yaw=deg(5.0 if k % 2 else -85.0), top_fill=0.9, sight=deg(-8.0)))
+                     for k in range(5)])
+    assert cube.yaw_period == pytest.approx(math.pi / 2)
 
 
 def test_a_cube_that_some_views_see_round_is_square_when_more_see_it_square():
