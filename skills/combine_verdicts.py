@@ -21,9 +21,11 @@ class CombineVerdicts(Skill):
     its confidence and the place verdict come from the other look. It may
     show objects the first did not, too (the first look saw part of the
     table): those it shows apart from every object of the first look (their
-    footprints' circles do not meet), under no label the first look's
-    objects hold, are added, numbered on after them (seed 40's wool ball, seen
-    by the closer look alone, was dropped and left on the table). The same
+    footprints' circles do not meet, or only that of one it shows as another
+    object apart from them: the first look merged the two), under no label
+    the first look's objects hold, are added, numbered on after them (seed
+    40's wool ball, seen by the closer look alone, was dropped and left on
+    the table). The same
     object is the nearest one within ``within``. Each learned object is on
     the table once: when two objects end up with one label, the surer keeps
     it and the other takes a known name still free: the other look's on it,
@@ -88,19 +90,36 @@ def combine(objects: list[SceneObject], other: list[SceneObject], within: float,
             free = next((v for v in known if v.label not in held), None) or \
                 next((v for v in choices if v.label is None), None)
             out[i] = _verdict_of(objects[i], free) if free is not None else objects[i].unnamed()
-    return out + only_in(other, out)
+    return out + only_in(other, out, again)
 
 
-def only_in(other: list[SceneObject], objects: list[SceneObject]) -> list[SceneObject]:
-    """The objects of ``other`` that stand apart from every one of ``objects`` (their footprints'
-    circles do not meet) and carry no label one of those holds, numbered on after them."""
+def only_in(other: list[SceneObject], objects: list[SceneObject],
+            matches: list[SceneObject | None]) -> list[SceneObject]:
+    """The objects of ``other`` that carry no label one of ``objects`` holds and stand apart from each
+    of those (their footprints' circles do not meet), numbered on after them; or, their centre off
+    its footprint, apart from the object ``other`` shows for it (``matches``: each one's object in
+    ``other``, or None): the first look merged the two.
+
+    Seed 4's white cup stood 9 cm in front of a can as seen from the table's end, one footprint
+    there with the can's top for its centre; the closer look showed the two apart, and the cup,
+    whose circle met the merged one, was not added (it was never put back). A piece of a box that
+    an object in front cuts in two has its centre on the box's footprint: not added."""
     held = {o.label for o in objects if o.label}
     numbers = [int(o.id[3:]) for o in objects if o.id.startswith("obj") and o.id[3:].isdigit()]
     ids = itertools.count(max(numbers, default=0) + 1)
+
+    def beside(p: SceneObject, o: SceneObject, match: SceneObject | None) -> bool:
+        """``p`` is another object than ``o``, merged with it (its centre is off ``o``'s footprint, and
+        ``o``'s match is apart from it), or no other (the two circles do not meet)."""
+        d = math.dist(p.position, o.position)
+        return d > p.reach + o.reach or (
+            d > o.reach and match is not None and match is not p
+            and math.dist(p.position, match.position) > p.reach + match.reach)
+
     out = []
     for p in other:
         if (p.label is not None and p.label in held) or \
-                any(math.dist(p.position, o.position) <= p.reach + o.reach for o in objects):
+                not all(beside(p, o, m) for o, m in zip(objects, matches)):
             continue
         out.append(dataclasses.replace(p, id=f"obj{next(ids)}"))
         if p.label is not None:

@@ -81,3 +81,23 @@ def test_objects_only_the_other_look_shows_are_added_numbered_on_after_the_first
     assert [(o.position, o.label) for o in out[2:]] == [((0.40, -0.20), None), ((-0.40, -0.30), "jar")]
     assert out[3].target == (0.2, 0.1, 0.0) and out[3].confidence == 0.6
     assert len({o.label for o in out if o.label}) == sum(o.known for o in out)     # each label once
+
+
+def test_an_object_the_first_look_merged_with_another_is_added_when_the_other_look_shows_them_apart():
+    """Seed 4: from the table's end a white cup 9 cm in front of a can made one footprint, centred at the
+    can's top; the closer look shows the cup and the can apart. The cup is added; a part the closer look
+    shows touching the first look's object (a piece of it) is not, nor one beside an object it has no
+    match for."""
+    merged = replace(obj("obj1", (-0.084, -0.171)), size=(0.19, 0.08, 0.12))
+    can = obj("obj1", (-0.079, -0.174), None, 0.0)
+    cup = obj("obj2", (-0.196, -0.141), "cup", 0.48, (-0.19, -0.14, 0.0))
+    out = combine([merged], [can, cup], 0.05)
+    assert [(o.id, o.label, o.position) for o in out] == [("obj1", None, (-0.084, -0.171)),
+                                                          ("obj2", "cup", (-0.196, -0.141))]
+    piece = obj("obj2", (-0.12, -0.16), None, 0.3)                  # its circle meets the can's
+    assert len(combine([merged], [can, piece], 0.05)) == 1
+    assert len(combine([merged], [cup], 0.05)) == 1                 # no match for the first look's object
+    box = replace(obj("obj1", (0.0, 0.0), "box", 0.8), size=(0.19, 0.07, 0.05))
+    cut = [replace(obj("obj1", (-0.045, 0.0), "box", 0.7), size=(0.06, 0.07, 0.05)),
+           replace(obj("obj2", (0.07, 0.0)), size=(0.06, 0.07, 0.05))]   # apart, but on the box's footprint
+    assert len(combine([box], cut, 0.05)) == 1
