@@ -1084,26 +1084,53 @@ class _Cluster:
         """The object's symmetry (:meth:`_symmetry`)."""
         return self._symmetry()[0]
 
-    def _symmetry(self) -> tuple[float, bool]:
-        """The object's symmetry, and whether its tops (not its footprints) give its yaw.
+    def _symmetry(self) -> tuple[float, list[TableObject] | None]:
+        """The object's symmetry, and the views whose tops' headings give its yaw (None: the views the
+        symmetry's own rule names, :attr:`yaw`).
 
         Its footprints' (:meth:`_footprint_period`), unless they call it round
-        or square and its tops agree on an oblong box's heading, or they call
-        it round and its tops agree on a square box's (:meth:`_tops_agree`). A
-        tea box (7 x 12 cm, 7 cm tall) with its long side across the line of
-        sight from the table's end has footprints of 13 x 12 cm, its tall near
-        side stretching them towards the camera: seed 7's, square in two
-        views, was learned square, 89 deg off; its five tops agreed within
-        1.2 deg. A 7 cm carton's tall sides make its footprints hardly longer
-        than wide, and a cube seen corner-on smears round: of the 21 square
-        boxes of the learning benchmark's seeds 0-49, 11 were learned round.
+        or square and either its tops agree on an oblong box's heading
+        (:meth:`_tops_agree`) or the views that see the most of it see it
+        oblong (:meth:`_longest`); or they call it round and its tops agree on
+        a square box's. A tea box (7 x 12 cm, 7 cm tall) with its long side
+        across the line of sight from the table's end has footprints of 13 x
+        12 cm, its tall near side stretching them towards the camera: seed 7's,
+        square in two views, was learned square, 89 deg off; its five tops
+        agreed within 1.2 deg. Seed 42's, half hidden from the table's end, was
+        a 7-8 cm square there and 12-13 cm long from beside the table. A 7 cm
+        carton's tall sides make its footprints hardly longer than wide, and a
+        cube seen corner-on smears round: of the 21 square boxes of the
+        learning benchmark's seeds 0-49, 11 were learned round.
         """
         period = self._footprint_period()
-        if period in (0.0, math.pi / 2) and self._tops_agree(math.pi):
-            return math.pi, True
+        if period in (0.0, math.pi / 2):
+            if self._tops_agree(math.pi):
+                return math.pi, self._whole_tops()
+            longest = self._longest()
+            if (len(longest) >= 2 and all(o.yaw_period == math.pi for o in longest)
+                    and _spread([o.box_yaw for o in longest], math.pi) <= YAW_NOISE):
+                return math.pi, longest
         if period == 0.0 and self._tops_agree(math.pi / 2):
-            return math.pi / 2, True
-        return period, False
+            return math.pi / 2, self._whole_tops()
+        return period, None
+
+    def _longest(self) -> list[TableObject]:
+        """The views from another side that see the object clearly longer than most do, and so see more
+        of it (the others see a part: an object in front hides the rest): their footprints at least
+        LONGEST_SHARE of the longest and LONGEST_GAIN times the median one, their lines of sight
+        HINT_SIGHTS from the others' at least. From the same side a longer footprint is a smear: seed
+        2's cube was 13.8 and 11.2 cm long in two views from the table's end, 7.7-8.4 in three."""
+        views = [o for _, o in self.members if o.yaw_period != TURN]
+        if not views:
+            return []
+        longest = max(o.size[0] for o in views)
+        median = float(np.median([o.size[0] for o in views]))
+        chosen = [o for o in views if o.size[0] >= max(LONGEST_SHARE * longest, LONGEST_GAIN * median)]
+        others = [o for o in views if all(o is not c for c in chosen)]
+        if not others:
+            return []
+        sight = _circular_mean([o.sight for o in others], TURN)
+        return chosen if all(abs(wrap_yaw(o.sight - sight, TURN)) >= HINT_SIGHTS for o in chosen) else []
 
     def _footprint_period(self) -> float:
         """The footprints' symmetry: a whole turn if the views show a handle (:meth:`_handle_views`);
@@ -1201,9 +1228,8 @@ class _Cluster:
         A mug's is that of the views that saw its handle (or a hint of it): the
         others' yaw is noise. A box known by its tops has its tops' heading.
         """
-        period, by_tops = self._symmetry()
-        if by_tops:
-            members = self._whole_tops()
+        period, members = self._symmetry()
+        if members is not None:
             return _circular_mean([o.box_yaw for o in members], period, [_footprint_area(o) for o in members])
         if period <= 0:
             return 0.0
@@ -1222,6 +1248,8 @@ def _footprint_area(obj: TableObject) -> float:
 YAW_NOISE = math.radians(20.0)     # yaws of one box's footprint seen from several views agree to within this
 TOPS_VIEWS = 3                     # views of a box's tops it takes to know it by them (_Cluster._tops_agree)
 TOPS_NOISE = math.radians(6.0)     # ... whose headings agree to within this (a cube's: 1-6 deg; cans': 1-30)
+LONGEST_SHARE = 0.8                # views of at least this share of the longest footprint see the most of it
+LONGEST_GAIN = 1.3                 # ... when they are this many times the median footprint (_Cluster._longest)
 SIGHT_ALIGNED = math.radians(8.0)  # ... and, on average, are further than this from their lines of sight
 HINT_VIEWS = 3                     # views whose handle hints agree that make a mug (_Cluster._handle_views)
 HINT_SIGHTS = math.radians(45.0)   # ... seen from lines of sight at least this far apart

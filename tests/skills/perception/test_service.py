@@ -200,6 +200,28 @@ def test_one_view_s_handle_among_several_does_not_make_a_mug():
     assert once.yaw_period == turn and once.yaw == pytest.approx(2.0)
 
 
+def test_a_box_half_hidden_from_the_table_s_end_is_as_the_views_from_beside_see_it():
+    """Seed 42's tea box (12 cm long, at 63.5 deg): from the table's end something in front hid half of it,
+    a 7-8 cm square or disc; from beside the table it was 12-13 cm long at 60-64 deg. Seed 2's cube, 13.8
+    and 11.2 cm long in two views from the table's end (smears), 7.7-8.4 in the others, stays square."""
+    deg = math.radians
+    def cluster(views):
+        return _Cluster([(k, _object(0, 0, yaw=deg(y) if p else 0.0, size=(*f, 0.07), period=p, box_yaw=deg(b),
+                                     sight=deg(s))) for k, (f, p, y, b, s) in enumerate(views)])
+    q, h = math.pi / 2, math.pi
+    tea_box = cluster([  # footprint (length, width), period, yaw, top's heading, line of sight (deg)
+        ((0.074, 0.074), 0.0, 0, 64.4, -5.4), ((0.081, 0.069), 0.0, 0, -24.4, -5.6), ((0.076, 0.074), q, -23.9, 66.1, -3.8),
+        ((0.074, 0.066), 0.0, 0, -19.9, -7.0), ((0.077, 0.066), 0.0, 0, -28.4, -6.8), ((0.082, 0.079), 0.0, 0, 66.0, -4.5),
+        ((0.123, 0.077), h, 59.7, 59.7, -96.5), ((0.132, 0.082), h, 64.0, 64.0, -94.5)])
+    assert tea_box.yaw_period == math.pi
+    assert abs(wrap_yaw(tea_box.yaw - deg(63.5), math.pi)) < deg(3)
+    cube = cluster([
+        ((0.084, 0.083), q, -30.1, -30.1, -12.8), ((0.138, 0.073), h, -33.5, -33.5, -12.7),
+        ((0.083, 0.071), h, -32.4, -32.4, -10.0), ((0.077, 0.072), q, -33.9, -33.9, -18.2),
+        ((0.112, 0.069), h, -29.2, -29.2, -15.0), ((0.082, 0.060), h, 52.3, 52.3, -112.2)])
+    assert cube.yaw_period == pytest.approx(math.pi / 2)
+
+
 def test_a_handle_seen_edge_on_is_known_by_hints_that_views_from_two_sides_agree_on():
     """Seed 4's red mug, its handle towards the camera at the table's end: no view saw enough of it for a
     handle, each a few points of it (hints 153-171 deg), and its footprints, stretched along the lines of
