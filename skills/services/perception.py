@@ -1248,9 +1248,9 @@ def _footprint_area(obj: TableObject) -> float:
 YAW_NOISE = math.radians(20.0)     # yaws of one box's footprint seen from several views agree to within this
 TOPS_VIEWS = 3                     # views of a box's tops it takes to know it by them (_Cluster._tops_agree)
 TOPS_NOISE = math.radians(6.0)     # ... whose headings agree to within this (a cube's: 1-6 deg; cans': 1-30)
+SIGHT_ALIGNED = math.radians(8.0)  # ... and, on average, are further than this from their lines of sight
 LONGEST_SHARE = 0.8                # views of at least this share of the longest footprint see the most of it
 LONGEST_GAIN = 1.3                 # ... when they are this many times the median footprint (_Cluster._longest)
-SIGHT_ALIGNED = math.radians(8.0)  # ... and, on average, are further than this from their lines of sight
 HINT_VIEWS = 3                     # views whose handle hints agree that make a mug (_Cluster._handle_views)
 HINT_SIGHTS = math.radians(45.0)   # ... seen from lines of sight at least this far apart
 
