@@ -109,8 +109,8 @@ def only_in(other: list[SceneObject], objects: list[SceneObject],
     ids = itertools.count(max(numbers, default=0) + 1)
 
     def beside(p: SceneObject, o: SceneObject, match: SceneObject | None) -> bool:
-        """``p`` is another object than ``o``, merged with it (its centre is off ``o``'s footprint, and
-        ``o``'s match is apart from it), or no other (the two circles do not meet)."""
+        """``p`` is another object than ``o``: their circles do not meet, or the first look merged the
+        two (``p``'s centre is off ``o``'s footprint, and ``o``'s match is apart from ``p``)."""
         d = math.dist(p.position, o.position)
         return d > p.reach + o.reach or (
             d > o.reach and match is not None and match is not p
